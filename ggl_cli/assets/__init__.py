@@ -1,0 +1,1 @@
+"""Asset loaders: files on disk -> CPU data (numpy arrays). No GPU objects here."""

@@ -1,0 +1,107 @@
+"""The ``ggl`` command. Only this layer turns typed errors into messages and exit codes:
+0 success, 1 golden mismatch, 2 bad input, 3 no usable OpenGL or an internal error."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import List, Optional
+
+import typer
+
+from ..errors import GglError
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+                  help="ggl: render declarative YAML scenes on a headless OpenGL core.")
+
+_DEBUG = {"on": False}
+
+
+def fail(exc: BaseException) -> "typer.Exit":
+    """Print an error the contract's way and return the Exit to raise."""
+    if _DEBUG["on"]:
+        import traceback
+        traceback.print_exception(exc)
+    if isinstance(exc, GglError):
+        for d in exc.diagnostics:
+            typer.echo(d.format(), err=True)
+        return typer.Exit(exc.exit_code)
+    typer.echo(f"ggl: internal error: {type(exc).__name__}: {exc} (run with --debug for a traceback)", err=True)
+    return typer.Exit(3)
+
+
+def print_warnings(warnings) -> None:
+    for d in warnings:
+        typer.echo(f"warning: {d.format()}", err=True)
+
+
+@app.callback()
+def _root(debug: bool = typer.Option(False, "--debug", help="show tracebacks for errors")) -> None:
+    _DEBUG["on"] = debug
+
+
+@app.command()
+def render(
+    scenes: List[Path] = typer.Argument(..., help="scene files (several with --out-dir)"),
+    output: Optional[Path] = typer.Option(None, "-o", "--output", help="output image (.png or .jpg)"),
+    out_dir: Optional[Path] = typer.Option(None, "--out-dir", help="batch: write DIR/<scene-stem>.png"),
+    jobs: int = typer.Option(1, "--jobs", "-j", min=1, max=64, help="batch worker processes"),
+    stats: bool = typer.Option(False, "--stats", help="print uploads, reuse, culling and draw counts"),
+    strict: bool = typer.Option(False, "--strict", help="treat asset warnings as errors"),
+    no_cache: bool = typer.Option(False, "--no-cache", help="bypass the on-disk mesh cache"),
+    debug: bool = typer.Option(False, "--debug", help="show tracebacks for errors"),
+) -> None:
+    """Render SCENE.yaml to a PNG (or several scenes into --out-dir)."""
+    from .render_cmd import run_render
+    _DEBUG["on"] = _DEBUG["on"] or debug
+    try:
+        code = run_render(scenes, output, out_dir, jobs, stats, strict, not no_cache)
+    except GglError as exc:
+        raise fail(exc)
+    except typer.Exit:
+        raise
+    except Exception as exc:  # noqa: BLE001 - the CLI's last line of defence
+        raise fail(exc)
+    raise typer.Exit(code)
+
+
+@app.command()
+def check(
+    scenes: List[Path] = typer.Argument(..., help="scene files to validate"),
+    strict: bool = typer.Option(False, "--strict", help="treat asset warnings as errors"),
+    no_cache: bool = typer.Option(False, "--no-cache", help="bypass the on-disk mesh cache"),
+) -> None:
+    """Validate scenes and the assets they reference, without a GPU."""
+    from ..pipeline import check_scene
+    code = 0
+    for scene in scenes:
+        try:
+            _, warnings = check_scene(scene, strict=strict, use_cache=not no_cache)
+            print_warnings(warnings)
+            typer.echo(f"{scene}: ok")
+        except GglError as exc:
+            fail(exc)
+            code = max(code, exc.exit_code)
+        except Exception as exc:  # noqa: BLE001
+            fail(exc)
+            code = 3
+    raise typer.Exit(code)
+
+
+@app.command()
+def schema() -> None:
+    """Print the scene JSON Schema (the same as schemas/scene.schema.json)."""
+    from ..schema.jsonschema import schema_text
+    sys.stdout.write(schema_text())
+
+
+def main() -> None:
+    try:
+        app()
+    except KeyboardInterrupt:
+        typer.echo("interrupted", err=True)
+        sys.exit(130)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,83 @@
+"""``ggl render``: one scene to one image, or a batch into --out-dir (optionally in parallel)."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import typer
+
+from ..errors import GglError, OptionError
+
+
+def _print_stats(result) -> None:
+    s = result.stats
+    rl = result.renderlist
+    lib = None
+    lines = [
+        f"scene      {result.scene.path}",
+        f"output     {rl.width}x{rl.height}, {rl.samples} samples, {rl.color_space}",
+        f"drawn      {s.draws} draw calls, {s.instances} instances, {s.triangles} triangles",
+        f"culled     {s.culled} objects" + (f" ({', '.join(c.name for c in rl.culled)})" if rl.culled else ""),
+    ]
+    for kind in ("programs", "meshes", "textures"):
+        lines.append(f"{kind:<10} uploaded {s.uploads.get(kind, 0)}, reused {s.reuses.get(kind, 0)}, "
+                     f"released {s.releases.get(kind, 0)}, resident {s.resident.get(kind, 0)}")
+    del lib
+    lines.append(f"time       {result.seconds * 1000:.1f} ms")
+    for ln in lines:
+        typer.echo(ln, err=True)
+
+
+def _disk_stats_line(renderer) -> str | None:
+    cache = getattr(renderer.library, "disk_cache", None)
+    st = getattr(cache, "stats", None)
+    if st is None:
+        return None
+    return f"mesh cache hits {getattr(st, 'hits', 0)}, misses {getattr(st, 'misses', 0)}, writes {getattr(st, 'writes', 0)}"
+
+
+def run_render(scenes: list[Path], output: Path | None, out_dir: Path | None, jobs: int, stats: bool,
+               strict: bool, use_cache: bool) -> int:
+    from ..writers.image import check_output_path
+    if len(scenes) > 1 and out_dir is None:
+        raise OptionError("several scenes need --out-dir DIR")
+    if out_dir is not None and output is not None:
+        raise OptionError("use either -o/--output or --out-dir, not both")
+    if out_dir is not None:
+        if out_dir.exists() and not out_dir.is_dir():
+            raise OptionError(f"{out_dir}: --out-dir is not a directory")
+        from .batch import run_batch
+        return run_batch(scenes, out_dir, jobs, stats, strict, use_cache)
+    scene = scenes[0]
+    target = output if output is not None else Path(scene).with_suffix(".png").name
+    target = Path(target)
+    check_output_path(target)
+    from ..pipeline import Renderer, load_scene, output_metadata
+    from ..cli.main import print_warnings
+    from ..writers.image import write_image
+    parsed = load_scene(scene)       # validate before creating a GL context
+    with Renderer(strict=strict, use_cache=use_cache) as renderer:
+        result = renderer.render(parsed)
+        print_warnings(result.warnings)
+        write_image(target, result.pixels, output_metadata(renderer, Path(scene)))
+        if stats:
+            _print_stats(result)
+            line = _disk_stats_line(renderer)
+            if line:
+                typer.echo(line, err=True)
+    typer.echo(f"wrote {target}", err=True)
+    return 0
+
+
+def render_one_to(renderer, scene: Path, target: Path, stats: bool) -> list:
+    from ..pipeline import output_metadata
+    from ..writers.image import write_image
+    result = renderer.render(scene)
+    write_image(target, result.pixels, output_metadata(renderer, Path(scene)))
+    if stats:
+        _print_stats(result)
+    return result.warnings
+
+
+__all__ = ["run_render", "render_one_to", "GglError", "sys"]

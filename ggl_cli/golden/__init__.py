@@ -1,0 +1,1 @@
+"""Golden-image testing: compare renders with reference images, reports, the pytest plugin."""

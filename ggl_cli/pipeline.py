@@ -1,0 +1,130 @@
+"""The pipeline: load -> validate -> compile -> execute -> write.
+
+:class:`Renderer` keeps the GPU executor and the asset library warm between renders (for
+batches, ``ggl watch`` and tests). Everything GPU-related is imported lazily, so loading and
+validating a scene (``ggl check``) never touches OpenGL.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .assets.library import AssetLibrary, key_path
+from .errors import Diagnostic, Warnings
+from .renderlist import RenderList
+from .schema.validate import ParsedScene, parse_scene_file
+
+
+@dataclass(eq=False)
+class RenderResult:
+    pixels: np.ndarray               # uint8 (height, width, 3), row 0 at the top
+    renderlist: RenderList
+    stats: object                    # gpu.executor.FrameStats
+    warnings: list[Diagnostic]
+    seconds: float
+    scene: ParsedScene
+    asset_files: list[Path] = field(default_factory=list)
+
+    @property
+    def width(self) -> int:
+        return int(self.pixels.shape[1])
+
+    @property
+    def height(self) -> int:
+        return int(self.pixels.shape[0])
+
+
+def asset_files(parsed: ParsedScene, library: AssetLibrary, rl: RenderList | None = None) -> list[Path]:
+    """Every file the scene reads: meshes, their MTLs and textures, scene textures."""
+    files: set[Path] = set()
+    keys = rl.meshes if rl is not None else ()
+    for key in keys:
+        if key.startswith("file:"):
+            p = key_path(key[5:])
+            files.add(p)
+            data = library._meshes.get(key)
+            if data is not None:
+                for extra in getattr(data, "dependencies", ()) or ():
+                    files.add(Path(extra))
+    if rl is not None:
+        for key in rl.textures:
+            files.add(key_path(key))
+    for mat in parsed.scene.materials.values():
+        if mat.texture:
+            files.add(parsed.resolve(mat.texture).resolve())
+    return sorted(files)
+
+
+def load_scene(path: str | Path) -> ParsedScene:
+    return parse_scene_file(path)
+
+
+def compile_scene(parsed: ParsedScene, library: AssetLibrary, frame: int = 0) -> RenderList:
+    from .compile import compile_frame
+    return compile_frame(parsed, library, frame=frame)
+
+
+def check_scene(path: str | Path, strict: bool = False, use_cache: bool = True) -> tuple[ParsedScene, list[Diagnostic]]:
+    """Validate the scene and load every asset it references on the CPU; no GPU needed."""
+    parsed = load_scene(path)
+    library = AssetLibrary(warnings=Warnings(strict=strict), use_disk_cache=use_cache)
+    rl = compile_scene(parsed, library)
+    for key in rl.textures:
+        library.image(key)
+    return parsed, list(library.warnings.items)
+
+
+class Renderer:
+    """Renders scenes with one warm GL context and shared caches."""
+
+    def __init__(self, strict: bool = False, use_cache: bool = True, backend: str | None = None):
+        self.warnings = Warnings(strict=strict)
+        self.library = AssetLibrary(warnings=self.warnings, use_disk_cache=use_cache)
+        self.backend = backend
+        self._executor = None
+
+    @property
+    def executor(self):
+        if self._executor is None:
+            from .gpu.executor import Executor
+            self._executor = Executor(self.library, backend=self.backend)
+        return self._executor
+
+    def gpu_info(self):
+        return self.executor.info
+
+    def render(self, scene: str | Path | ParsedScene, frame: int = 0) -> RenderResult:
+        t0 = time.perf_counter()
+        self.warnings.items.clear()
+        parsed = scene if isinstance(scene, ParsedScene) else load_scene(scene)
+        rl = compile_scene(parsed, self.library, frame=frame)
+        for key in rl.textures:           # decode images before touching the GPU (errors first)
+            self.library.image(key)
+        out = self.executor.execute(rl)
+        files = asset_files(parsed, self.library, rl)
+        self.library.retain_only(set(rl.meshes), set(rl.textures))
+        return RenderResult(pixels=out.pixels, renderlist=rl, stats=out.stats,
+                            warnings=list(self.warnings.items), seconds=time.perf_counter() - t0,
+                            scene=parsed, asset_files=files)
+
+    def release(self) -> None:
+        if self._executor is not None:
+            self._executor.release()
+            self._executor = None
+
+    def __enter__(self) -> "Renderer":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.release()
+
+
+def output_metadata(renderer: Renderer, scene_path: Path) -> dict[str, str]:
+    from . import __version__
+    info = renderer.gpu_info()
+    return {"Software": f"ggl {__version__}", "ggl_version": __version__, "renderer": info.renderer,
+            "gl_version": info.version, "scene": scene_path.name}

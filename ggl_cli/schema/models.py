@@ -1,0 +1,244 @@
+"""Pydantic v2 models of every key of the scene file (see CONTRACT.md). Pure data, no GPU.
+
+Unknown keys are forbidden everywhere. Colours accept linear ``[r, g, b]`` floats or sRGB
+``"#rrggbb"`` strings and are normalised to linear tuples. Numbers must be finite.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Any, Literal, Optional, Union
+
+from pydantic import (AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field,
+                      field_validator, model_validator)
+
+SCENE_FORMAT_VERSION = 1
+MAX_LIGHTS = 32            # non-ambient lights per scene (ambient lights are summed)
+MAX_DIMENSION = 16384
+BUILTIN_MESHES = ("cube", "sphere", "plane", "cylinder", "cone", "torus", "quad")
+
+
+def _srgb_to_linear(c: float) -> float:
+    return c / 12.92 if c <= 0.04045 else ((c + 0.055) / 1.055) ** 2.4
+
+
+def _parse_color(value: Any) -> Any:
+    if isinstance(value, str):
+        s = value.strip()
+        if len(s) == 7 and s[0] == "#":
+            try:
+                rgb = [int(s[i:i + 2], 16) / 255.0 for i in (1, 3, 5)]
+            except ValueError:
+                raise ValueError(f"'{value}' is not a hex colour like \"#rrggbb\"") from None
+            return [_srgb_to_linear(c) for c in rgb]
+        raise ValueError(f"'{value}' is not a colour: use [r, g, b] floats in 0..1 or \"#rrggbb\"")
+    return value
+
+
+def _check_unit(v: tuple[float, float, float]) -> tuple[float, float, float]:
+    for c in v:
+        if c < 0:
+            raise ValueError("colour components must not be negative")
+    return v
+
+
+Finite = Annotated[float, Field(allow_inf_nan=False)]
+Vec3 = tuple[Finite, Finite, Finite]
+Color = Annotated[Vec3, BeforeValidator(_parse_color), AfterValidator(_check_unit),
+                  Field(json_schema_extra={"description": "linear RGB floats [r, g, b] or sRGB \"#rrggbb\""})]
+PosFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+NonNeg = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class Output(Strict):
+    width: int = Field(640, ge=1, le=MAX_DIMENSION)
+    height: int = Field(480, ge=1, le=MAX_DIMENSION)
+    samples: Literal[1, 2, 4, 8, 16] = 4
+    background: Color = (0.0, 0.0, 0.0)
+    color_space: Literal["srgb", "linear"] = "srgb"
+
+
+class Camera(Strict):
+    type: Literal["perspective", "orthographic"] = "perspective"
+    position: Vec3
+    target: Vec3 = (0.0, 0.0, 0.0)
+    up: Vec3 = (0.0, 1.0, 0.0)
+    fov: float = Field(50.0, gt=0, lt=180, allow_inf_nan=False)
+    ortho_height: PosFloat = 10.0
+    near: PosFloat = 0.1
+    far: PosFloat = 1000.0
+
+    @model_validator(mode="after")
+    def _check(self) -> "Camera":
+        if self.far <= self.near:
+            raise ValueError(f"far ({self.far}) must be greater than near ({self.near})")
+        d = [a - b for a, b in zip(self.target, self.position)]
+        if math.sqrt(sum(x * x for x in d)) < 1e-9:
+            raise ValueError("position and target must differ")
+        cross = (d[1] * self.up[2] - d[2] * self.up[1], d[2] * self.up[0] - d[0] * self.up[2],
+                 d[0] * self.up[1] - d[1] * self.up[0])
+        if math.sqrt(sum(x * x for x in cross)) < 1e-9:
+            raise ValueError("up must not be parallel to the view direction")
+        return self
+
+
+class Attenuation(Strict):
+    constant: NonNeg = 1.0
+    linear: NonNeg = 0.0
+    quadratic: NonNeg = 0.0
+
+    @model_validator(mode="after")
+    def _check(self) -> "Attenuation":
+        if self.constant == 0 and self.linear == 0 and self.quadratic == 0:
+            raise ValueError("at least one attenuation coefficient must be positive")
+        return self
+
+
+def _nonzero(v: Vec3) -> Vec3:
+    if math.sqrt(sum(c * c for c in v)) < 1e-12:
+        raise ValueError("direction must not be the zero vector")
+    return v
+
+
+Direction = Annotated[Vec3, AfterValidator(_nonzero)]
+
+
+class _LightBase(Strict):
+    color: Color = (1.0, 1.0, 1.0)
+    intensity: NonNeg = 1.0
+
+
+class AmbientLight(_LightBase):
+    type: Literal["ambient"]
+
+
+class DirectionalLight(_LightBase):
+    type: Literal["directional"]
+    direction: Direction = (0.0, -1.0, 0.0)
+    ambient: Color = (0.0, 0.0, 0.0)
+
+
+class PointLight(_LightBase):
+    type: Literal["point"]
+    position: Vec3
+    ambient: Color = (0.0, 0.0, 0.0)
+    attenuation: Attenuation = Attenuation()
+
+
+class SpotLight(_LightBase):
+    type: Literal["spot"]
+    position: Vec3
+    direction: Direction = (0.0, -1.0, 0.0)
+    ambient: Color = (0.0, 0.0, 0.0)
+    attenuation: Attenuation = Attenuation()
+    inner_cone: float = Field(30.0, ge=0, lt=180, allow_inf_nan=False)
+    outer_cone: float = Field(45.0, gt=0, lt=180, allow_inf_nan=False)
+    exponent: NonNeg = 1.0
+
+    @model_validator(mode="after")
+    def _check(self) -> "SpotLight":
+        if self.inner_cone >= self.outer_cone:
+            raise ValueError(f"inner_cone ({self.inner_cone}) must be smaller than outer_cone ({self.outer_cone})")
+        return self
+
+
+Light = Annotated[Union[AmbientLight, DirectionalLight, PointLight, SpotLight],
+                  Field(discriminator="type")]
+LIGHT_TYPES = ("ambient", "directional", "point", "spot")
+
+
+class Material(Strict):
+    ambient: Optional[Color] = None      # default: the diffuse value
+    diffuse: Color = (0.8, 0.8, 0.8)
+    specular: Color = (0.0, 0.0, 0.0)
+    shininess: float = Field(32.0, ge=0, le=10000, allow_inf_nan=False)
+    texture: Optional[str] = None
+    emissive: Color = (0.0, 0.0, 0.0)
+
+    @property
+    def ambient_color(self) -> tuple[float, float, float]:
+        return self.ambient if self.ambient is not None else self.diffuse
+
+
+Shading = Literal["blinn", "phong", "blinn_vertex", "phong_vertex", "unlit"]
+SHADINGS = ("blinn", "phong", "blinn_vertex", "phong_vertex", "unlit")
+
+
+class Ground(Strict):
+    size: PosFloat = 20.0
+    material: Optional[str] = None
+    texture_repeat: PosFloat = 1.0
+    shading: Shading = "blinn"
+
+
+class SceneObject(Strict):
+    name: Optional[str] = None
+    mesh: str = "cube"
+    material: Optional[str] = None
+    shading: Shading = "blinn"
+    position: Vec3 = (0.0, 0.0, 0.0)
+    rotation: Vec3 = (0.0, 0.0, 0.0)
+    scale: Union[PosFloat, tuple[PosFloat, PosFloat, PosFloat]] = 1.0
+    children: list["SceneObject"] = []
+
+    @field_validator("mesh")
+    @classmethod
+    def _mesh(cls, v: str) -> str:
+        if not v.strip():
+            raise ValueError("mesh must not be empty")
+        return v
+
+
+class Skybox(Strict):
+    faces: Optional[dict[str, str]] = None
+
+
+class Fog(Strict):
+    color: Color = (0.7, 0.7, 0.7)
+    mode: Literal["linear", "exp", "exp2"] = "linear"
+    start: Finite = 10.0
+    end: Finite = 50.0
+    density: NonNeg = 0.05
+
+
+class Particles(Strict):
+    preset: Literal["fireflies", "vortex"]
+    count: int = Field(200, ge=0, le=1_000_000)
+    seed: int = 0
+    position: Vec3 = (0.0, 0.0, 0.0)
+
+
+class Animation(Strict):
+    fps: PosFloat = 24.0
+    frames: int = Field(1, ge=1, le=100_000)
+
+
+class TestSettings(Strict):
+    """Per-scene golden comparison rule used by ``ggl test``."""
+
+    pixel_threshold: int = Field(5, ge=0, le=255)
+    max_failed_fraction: float = Field(0.001, ge=0, le=1)
+
+
+class Scene(Strict):
+    ggl: Literal[1] = Field(description="scene format version")
+    output: Output = Output()
+    camera: Camera
+    lights: list[Light] = []
+    materials: dict[str, Material] = {}
+    ground: Optional[Ground] = None
+    skybox: Optional[Skybox] = None
+    fog: Optional[Fog] = None
+    objects: list[SceneObject] = []
+    particles: Optional[list[Particles]] = None
+    animation: Optional[Animation] = None
+    test: Optional[TestSettings] = None
+
+    model_config = ConfigDict(extra="forbid", frozen=True, title="ggl scene")
+
+
+NOT_SUPPORTED_YET = ("skybox", "fog", "particles", "animation")

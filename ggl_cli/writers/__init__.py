@@ -1,0 +1,1 @@
+"""Writers: frames to PNG/JPEG files, written atomically (temp file, then rename)."""

@@ -1,0 +1,64 @@
+// Lighting of CONTRACT.md: ambient, directional, point and spot lights; Blinn or Phong specular.
+// Needs MAX_LIGHTS and one of SPECULAR_BLINN / SPECULAR_PHONG defined.
+
+uniform int u_light_count;
+uniform int u_light_type[MAX_LIGHTS];         // 1 directional, 2 point, 3 spot
+uniform vec3 u_light_position[MAX_LIGHTS];
+uniform vec3 u_light_direction[MAX_LIGHTS];   // unit, the way the light travels
+uniform vec3 u_light_color[MAX_LIGHTS];       // colour * intensity
+uniform vec3 u_light_ambient[MAX_LIGHTS];
+uniform vec3 u_light_attenuation[MAX_LIGHTS]; // constant, linear, quadratic
+uniform vec3 u_light_cone[MAX_LIGHTS];        // cos(outer/2), cos(inner/2), exponent
+uniform vec3 u_ambient;                       // sum of ambient lights
+uniform vec3 u_eye;
+
+uniform vec3 u_mat_specular;
+uniform float u_mat_shininess;
+uniform vec3 u_mat_emissive;
+
+float specular_power(float x) {
+    x = max(x, 0.0);
+    if (u_mat_shininess <= 0.0) return 1.0;
+    return x > 0.0 ? pow(x, u_mat_shininess) : 0.0;
+}
+
+// Sum over lights plus emissive, for a surface point P with unit normal N.
+vec3 shade(vec3 P, vec3 N, vec3 Ma, vec3 Md) {
+    vec3 V = normalize(u_eye - P);
+    vec3 total = u_ambient * Ma;
+    for (int i = 0; i < u_light_count; ++i) {
+        vec3 L;
+        float atten = 1.0;
+        float spot = 1.0;
+        if (u_light_type[i] == 1) {
+            L = -u_light_direction[i];
+        } else {
+            vec3 to_light = u_light_position[i] - P;
+            float d = length(to_light);
+            L = to_light / d;
+            vec3 k = u_light_attenuation[i];
+            atten = 1.0 / (k.x + k.y * d + k.z * d * d);
+            if (u_light_type[i] == 3) {
+                vec3 cone = u_light_cone[i];
+                float cos_theta = dot(u_light_direction[i], -L);
+                float t = clamp((cos_theta - cone.x) / (cone.y - cone.x), 0.0, 1.0);
+                spot = t > 0.0 ? (cone.z > 0.0 ? pow(t, cone.z) : 1.0) : 0.0;
+            }
+        }
+        float ndl = dot(N, L);
+        vec3 C = u_light_color[i];
+        vec3 diffuse = C * Md * max(ndl, 0.0);
+        vec3 specular = vec3(0.0);
+        if (ndl > 0.0) {
+#if defined(SPECULAR_PHONG)
+            vec3 R = reflect(-L, N);
+            specular = C * u_mat_specular * specular_power(dot(R, V));
+#else
+            vec3 H = normalize(L + V);
+            specular = C * u_mat_specular * specular_power(dot(N, H));
+#endif
+        }
+        total += (u_light_ambient[i] * Ma + spot * (diffuse + specular)) * atten;
+    }
+    return total + u_mat_emissive;
+}

@@ -1,0 +1,43 @@
+// Surface vertex shader: instanced model matrices; per-vertex lighting when PER_VERTEX is set.
+
+in vec3 in_position;
+in vec3 in_normal;
+in vec2 in_uv;
+#ifdef HAS_VERTEX_COLOR
+in vec3 in_color;
+#endif
+in mat4 in_model;          // per instance
+in mat3 in_normal_matrix;  // per instance: inverse-transpose of the model's 3x3
+
+uniform mat4 u_view_projection;
+uniform vec2 u_uv_scale;
+uniform vec2 u_uv_offset;
+uniform vec3 u_mat_ambient;
+uniform vec3 u_mat_diffuse;
+
+out vec3 v_world;
+out vec3 v_normal;
+out vec2 v_uv;
+out vec3 v_color;          // vertex colour, or the lit colour with PER_VERTEX
+
+#if defined(PER_VERTEX) && !defined(UNLIT)
+#include "include/lighting.glsl"
+#endif
+
+void main() {
+    vec4 world = in_model * vec4(in_position, 1.0);
+    v_world = world.xyz;
+    v_normal = in_normal_matrix * in_normal;
+    v_uv = in_uv * u_uv_scale + u_uv_offset;
+#ifdef HAS_VERTEX_COLOR
+    vec3 tint = in_color;
+#else
+    vec3 tint = vec3(1.0);
+#endif
+#if defined(PER_VERTEX) && !defined(UNLIT)
+    v_color = shade(v_world, normalize(v_normal), u_mat_ambient * tint, u_mat_diffuse * tint);
+#else
+    v_color = tint;
+#endif
+    gl_Position = u_view_projection * world;
+}
