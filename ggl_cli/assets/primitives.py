@@ -129,6 +129,7 @@ def torus(segments: int = 64, sides: int = 24, major: float = 0.35, minor: float
 BUILDERS = {
     "cube": cube,
     "sphere": sphere,
+    "lowpoly_sphere": lambda: sphere(16, 8),
     "plane": plane,
     "quad": quad,
     "cylinder": cylinder,

@@ -95,6 +95,17 @@ def schema() -> None:
     sys.stdout.write(schema_text())
 
 
+def _register_extra_commands() -> None:
+    """Commands that live in their own modules (each keeps its heavy imports inside the function)."""
+    from . import diff_cmd, doctor_cmd, test_cmd
+    app.command("test")(test_cmd.test)
+    app.command("diff")(diff_cmd.diff)
+    app.command("doctor")(doctor_cmd.doctor)
+
+
+_register_extra_commands()
+
+
 def main() -> None:
     try:
         app()

@@ -15,7 +15,7 @@ from pydantic import (AfterValidator, BaseModel, BeforeValidator, ConfigDict, Fi
 SCENE_FORMAT_VERSION = 1
 MAX_LIGHTS = 32            # non-ambient lights per scene (ambient lights are summed)
 MAX_DIMENSION = 16384
-BUILTIN_MESHES = ("cube", "sphere", "plane", "cylinder", "cone", "torus", "quad")
+BUILTIN_MESHES = ("cube", "sphere", "plane", "cylinder", "cone", "torus", "quad", "lowpoly_sphere")
 
 
 def _srgb_to_linear(c: float) -> float:

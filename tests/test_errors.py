@@ -1,0 +1,130 @@
+"""Bad input through the real CLI: exit 2, ``file:line`` in the message, no traceback, no output."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+GOOD = """\
+ggl: 1
+output: {width: 32, height: 24, samples: 1}
+camera: {position: [0, 2, 5]}
+lights:
+  - {type: directional, direction: [0, -1, -1]}
+objects:
+  - {mesh: cube}
+"""
+
+many_lights = "ggl: 1\ncamera: {position: [0, 2, 5]}\nlights:\n" + "".join(
+    f"  - {{type: point, position: [{i}, 1, 0]}}\n" for i in range(40))
+
+CASES = {
+    # name: (scene text, expected line, substring of the message)
+    "yaml_syntax": ("ggl: 1\ncamera: {position: [0, 2, 5]\nobjects: []\n", 3, "YAML syntax error"),
+    "bad_indent": ("ggl: 1\ncamera:\n  position: [0, 2, 5]\n   target: [0, 0, 0]\n", 4, "YAML syntax error"),
+    "unknown_key": (GOOD.replace("camera: {position", "camera: {positon"), 3, "did you mean 'position'"),
+    "unknown_top_key": (GOOD + "lihgts: []\n", 8, "did you mean 'lights'"),
+    "wrong_type": (GOOD.replace("direction: [0, -1, -1]", "direction: [0, -1, -1], intensity: fast"), 5,
+                   "valid number"),
+    "missing_texture": (GOOD + "materials:\n  m: {texture: nope/missing.png}\n", 9, "texture file not found"),
+    "missing_mesh": (GOOD.replace("mesh: cube", "mesh: models/none.obj"), 7, "mesh file not found"),
+    "zero_width": (GOOD.replace("width: 32", "width: 0"), 2, "greater than or equal to 1"),
+    "negative_height": (GOOD.replace("height: 24", "height: -5"), 2, "greater than or equal to 1"),
+    "absurd_resolution": (GOOD.replace("width: 32", "width: 100000"), 2, "less than or equal to 16384"),
+    "unknown_light_type": (GOOD.replace("type: directional", "type: directonal"), 5, "did you mean 'directional'"),
+    "too_many_lights": (many_lights, 3, "too many lights"),
+    "unknown_material": (GOOD.replace("{mesh: cube}", "{mesh: cube, material: gold}"), 7, "unknown material 'gold'"),
+    "unknown_builtin": (GOOD.replace("mesh: cube", "mesh: cubee"), 7, "did you mean 'cube'"),
+    "not_supported_yet": (GOOD + "fog: {color: [1, 1, 1]}\n", 8, "not supported yet"),
+    "nan_number": (GOOD.replace("position: [0, 2, 5]", "position: [0, .nan, 5]"), 3, "finite"),
+    "missing_camera": ("ggl: 1\nobjects: []\n", 1, "'camera' is missing"),
+    "bad_version": (GOOD.replace("ggl: 1", "ggl: 7"), 1, "Input should be 1"),
+    "bad_color": (GOOD + "materials:\n  m: {diffuse: '#12345'}\n", 9, "not a colour"),
+    "not_a_mapping": ("- just\n- a list\n", 1, "must be a YAML mapping"),
+    "empty_file": ("", 1, "empty"),
+    "duplicate_key": (GOOD + "camera: {position: [1, 1, 1]}\n", 8, "duplicate key"),
+}
+
+
+def run_ggl(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    env = dict(os.environ)
+    return subprocess.run([sys.executable, "-m", "ggl_cli.cli.main", *args], cwd=cwd, capture_output=True,
+                          text=True, env=env, timeout=120)
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_bad_scene_exit_2(tmp_path, name):
+    text, line, needle = CASES[name]
+    scene = tmp_path / "bad.yaml"
+    scene.write_text(text, encoding="utf-8")
+    out = tmp_path / "out.png"
+    proc = run_ggl("render", str(scene), "-o", str(out), cwd=tmp_path)
+    assert proc.returncode == 2, proc.stderr
+    assert "Traceback" not in proc.stderr and "Traceback" not in proc.stdout
+    assert f"{scene}:{line}:" in proc.stderr, proc.stderr
+    assert needle in proc.stderr, proc.stderr
+    assert not out.exists()
+    assert list(tmp_path.iterdir()) == [scene]          # nothing half-written
+
+
+def test_check_reports_the_same_errors_without_gpu(tmp_path):
+    scene = tmp_path / "bad.yaml"
+    scene.write_text(CASES["unknown_key"][0])
+    proc = run_ggl("check", str(scene), cwd=tmp_path)
+    assert proc.returncode == 2
+    assert f"{scene}:3:" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_all_errors_collected(tmp_path):
+    scene = tmp_path / "bad.yaml"
+    scene.write_text(textwrap.dedent("""\
+        ggl: 1
+        output: {width: 0, color_space: lin}
+        camera: {position: [0, 2, 5], fvo: 40}
+    """))
+    proc = run_ggl("check", str(scene), cwd=tmp_path)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 3, proc.stderr
+    assert lines[0].startswith(f"{scene}:2:") and "output.width" in lines[0]
+    assert "did you mean 'linear'" in lines[1]
+    assert lines[2].startswith(f"{scene}:3:") and "camera.fvo" in lines[2] and "did you mean 'fov'" in lines[2]
+
+
+def test_missing_scene_file_and_bad_output_type(tmp_path):
+    proc = run_ggl("render", str(tmp_path / "nope.yaml"), cwd=tmp_path)
+    assert proc.returncode == 2 and "scene file not found" in proc.stderr
+    scene = tmp_path / "ok.yaml"
+    scene.write_text(GOOD)
+    proc = run_ggl("render", str(scene), "-o", str(tmp_path / "x.tiff"), cwd=tmp_path)
+    assert proc.returncode == 2 and "unsupported output type" in proc.stderr
+    proc = run_ggl("render", str(scene), "-o", str(tmp_path / "no" / "dir" / "x.png"), cwd=tmp_path)
+    assert proc.returncode == 2 and "does not exist" in proc.stderr
+    assert "Traceback" not in proc.stderr
+
+
+def test_good_scene_renders(tmp_path):
+    scene = tmp_path / "ok.yaml"
+    scene.write_text(GOOD)
+    proc = run_ggl("render", str(scene), "-o", str(tmp_path / "ok.png"), cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    from PIL import Image
+    assert Image.open(tmp_path / "ok.png").size == (32, 24)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["ok.png", "ok.yaml"]
+
+
+def test_no_gl_exits_3(tmp_path):
+    scene = tmp_path / "ok.yaml"
+    scene.write_text(GOOD)
+    env = dict(os.environ, GGL_GL_BACKEND="nonexistent-backend")
+    proc = subprocess.run([sys.executable, "-m", "ggl_cli.cli.main", "render", str(scene), "-o",
+                           str(tmp_path / "o.png")], capture_output=True, text=True, env=env, timeout=120)
+    assert proc.returncode == 3, proc.stderr
+    assert "no usable OpenGL" in proc.stderr and "apt-get install" in proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert not (tmp_path / "o.png").exists()

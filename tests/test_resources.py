@@ -1,0 +1,60 @@
+"""GPU resources: one copy per mesh/program however many objects use it, counted references,
+release when a frame no longer uses them, nothing alive after release()."""
+
+from __future__ import annotations
+
+import yaml
+
+from ggl_cli.pipeline import Renderer
+
+
+def write(tmp_path, name, objects, materials=None):
+    data = {"ggl": 1, "output": {"width": 32, "height": 24, "samples": 1},
+            "camera": {"position": [0, 1, 6]}, "lights": [{"type": "point", "position": [0, 3, 3]}],
+            "materials": materials or {}, "objects": objects}
+    p = tmp_path / name
+    p.write_text(yaml.safe_dump(data))
+    return p
+
+
+def test_one_gpu_copy_per_mesh_and_release_on_switch(tmp_path):
+    mats = {f"m{i}": {"diffuse": [0.1 * i, 0.5, 0.5]} for i in range(5)}
+    many = write(tmp_path, "a.yaml", [{"mesh": "sphere", "material": f"m{i}", "position": [i - 2, 0, 0],
+                                       "scale": 0.5} for i in range(5)], mats)
+    other = write(tmp_path, "b.yaml", [{"mesh": "cube"}])
+    with Renderer() as r:
+        res = r.render(many)
+        s = res.stats
+        assert s.draws == 5                       # five materials: five draws
+        assert s.uploads["meshes"] == 1 and s.reuses["meshes"] == 4
+        meshes = r.executor.resources.meshes.cache
+        assert meshes.refcount("builtin:sphere") == 5
+        res2 = r.render(many)                     # warm: nothing uploaded again
+        assert res2.stats.uploads == {"programs": 0, "meshes": 0, "textures": 0}
+        res3 = r.render(other)                    # switch: the sphere is released, the cube uploaded
+        assert res3.stats.uploads["meshes"] == 1 and res3.stats.releases["meshes"] == 1
+        assert meshes.keys() == ["builtin:cube"]
+        executor = r.executor
+    assert executor.resources.live_count() == 0
+    assert executor._target is None
+    executor.release()                            # idempotent
+
+
+def test_release_is_idempotent_and_context_manager(tmp_path):
+    scene = write(tmp_path, "a.yaml", [{"mesh": "cube"}])
+    r = Renderer()
+    r.render(scene)
+    r.release()
+    r.release()
+    with Renderer() as r2:
+        assert r2.render(scene).pixels.max() > 0
+
+
+def test_renders_are_deterministic(tmp_path):
+    scene = write(tmp_path, "a.yaml", [{"mesh": "torus", "rotation": [30, 20, 10]}])
+    with Renderer() as r1:
+        a = r1.render(scene).pixels
+        b = r1.render(scene).pixels
+    with Renderer() as r2:
+        c = r2.render(scene).pixels
+    assert a.tobytes() == b.tobytes() == c.tobytes()
