@@ -1,0 +1,143 @@
+"""Golden PNG files: text metadata (tEXt) and atomic, deterministic writes.
+
+Owns how a golden records where it came from (``renderer`` = GL_RENDERER, ``gl_version``,
+``ggl_version``, ``scene``), how that is read back, the renderer-mismatch warning, and
+the atomic write used for every golden artifact (goldens, JUnit XML, reports): a temp
+file in the target folder, fsync, then ``os.replace`` — a killed run never leaves a
+partial file.
+
+Bytes are deterministic: the same image and metadata always give the same file (no
+timestamps, keys in a fixed order, fixed zlib level), so goldens only change in version
+control when their pixels or provenance change.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import tempfile
+from collections.abc import Mapping
+from pathlib import Path
+
+import numpy as np
+
+from ggl_cli.errors import AssetError
+from ggl_cli.golden.compare import as_image
+
+#: Metadata keys of a golden, in the order they are written.
+GOLDEN_KEYS: tuple[str, ...] = ("renderer", "gl_version", "ggl_version", "scene")
+#: zlib level used for every golden PNG; changing it changes every golden's bytes.
+PNG_COMPRESS_LEVEL = 6
+
+
+def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
+    """Write ``data`` to ``path`` atomically (temp file in the same folder, then rename).
+
+    Creates missing parent folders. The temp file is removed if anything fails, so
+    either the old file or the complete new one is there. The file gets the usual
+    permissions for new files (``0o666`` less the umask), not the temp file's ``0o600``.
+    """
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        os.replace(tmp, target)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+    return target
+
+
+def atomic_write_text(path: str | Path, text: str) -> Path:
+    """:func:`atomic_write_bytes` for UTF-8 text."""
+    return atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def _ordered_items(meta: Mapping[str, object]) -> list[tuple[str, str]]:
+    items: list[tuple[str, str]] = []
+    for key in list(GOLDEN_KEYS) + sorted(k for k in meta if k not in GOLDEN_KEYS):
+        if key not in meta or meta[key] is None:
+            continue
+        if not isinstance(key, str) or not 1 <= len(key) <= 79:
+            raise ValueError(f"PNG text key must be 1..79 characters, got {key!r}")
+        try:
+            key.encode("latin-1")
+        except UnicodeEncodeError:
+            raise ValueError(f"PNG text key must be latin-1, got {key!r}") from None
+        items.append((key, str(meta[key])))
+    return items
+
+
+def encode_png_with_metadata(image: np.ndarray, meta: Mapping[str, object]) -> bytes:
+    """PNG bytes of ``image`` with ``meta`` as text chunks; deterministic.
+
+    Known keys come first in :data:`GOLDEN_KEYS` order, then the others sorted; ``None``
+    values are skipped and others converted with ``str``. Latin-1 values are stored as
+    tEXt, other text as iTXt (UTF-8).
+    """
+    from PIL import Image
+    from PIL.PngImagePlugin import PngInfo
+
+    a = as_image(image)
+    info = PngInfo()
+    for key, value in _ordered_items(meta):
+        info.add_text(key, value)
+    buf = io.BytesIO()
+    Image.fromarray(a, "RGBA" if a.shape[2] == 4 else "RGB").save(
+        buf, format="PNG", pnginfo=info, compress_level=PNG_COMPRESS_LEVEL, optimize=False)
+    return buf.getvalue()
+
+
+def write_png_with_metadata(path: str | Path, image: np.ndarray,
+                            meta: Mapping[str, object]) -> Path:
+    """Write ``image`` to ``path`` as PNG with ``meta`` as text chunks, atomically."""
+    return atomic_write_bytes(path, encode_png_with_metadata(image, meta))
+
+
+def read_png_metadata(path: str | Path) -> dict[str, str]:
+    """The text chunks (tEXt, zTXt, iTXt) of a PNG as a dict; ``{}`` when it has none.
+
+    A missing or unreadable file raises :class:`~ggl_cli.errors.AssetError`.
+    """
+    from PIL import Image, UnidentifiedImageError
+
+    p = Path(path)
+    try:
+        with Image.open(p) as im:
+            im.load()   # text chunks after IDAT are only seen once the image is read
+            text = getattr(im, "text", None)
+            if text is None:
+                text = {k: v for k, v in im.info.items() if isinstance(v, str)}
+            return {str(k): str(v) for k, v in text.items()}
+    except FileNotFoundError:
+        raise AssetError.at(p, "image file not found") from None
+    except (UnidentifiedImageError, OSError, ValueError, SyntaxError) as exc:
+        raise AssetError.at(p, f"cannot read image: {exc}") from None
+
+
+def renderer_mismatch(golden_meta: Mapping[str, str],
+                      current_meta: Mapping[str, str]) -> str | None:
+    """A warning when the golden was made by another renderer or GL version, else ``None``.
+
+    Goldens made on a different GL implementation (say NVIDIA vs llvmpipe) can differ
+    legitimately; the warning goes in reports next to a failure. Keys missing on either
+    side are not compared.
+    """
+    diffs = []
+    for key in ("renderer", "gl_version"):
+        g, c = golden_meta.get(key), current_meta.get(key)
+        if g and c and g != c:
+            diffs.append(f"{key} {g!r} (golden) vs {c!r} (now)")
+    if not diffs:
+        return None
+    return "golden made with a different GL implementation: " + "; ".join(diffs)
