@@ -79,6 +79,10 @@ class AssetLibrary:
         self._mesh_warnings[key] = list(self.warnings.items[first:])
         return data
 
+    def add_mesh(self, key: str, data: MeshData) -> None:
+        """Provide a mesh directly (API use: generated geometry under a ``builtin:`` or own key)."""
+        self._meshes[key] = data
+
     def image_key(self, path: Path) -> str:
         return file_key(path.resolve())
 

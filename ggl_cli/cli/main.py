@@ -89,6 +89,22 @@ def check(
 
 
 @app.command()
+def watch(
+    scene: Path = typer.Argument(..., help="scene file, or a folder: a gallery of its *.yaml scenes"),
+    port: int = typer.Option(0, "--port", "-p", help="port (0: 8000 or the next free one)"),
+    host: str = typer.Option("127.0.0.1", "--host", help="address to bind (non-loopback: see the warning)"),
+    open_browser: bool = typer.Option(False, "--open", help="open the preview in a browser"),
+    window: bool = typer.Option(False, "--window", help="native window (needs a display)"),
+    strict: bool = typer.Option(False, "--strict", help="treat asset warnings as errors"),
+    no_cache: bool = typer.Option(False, "--no-cache", help="bypass the on-disk mesh cache"),
+) -> None:
+    """Live preview: re-render on every save, shown at http://127.0.0.1:PORT/ (works over SSH)."""
+    from ..watch import cli_entry
+    raise typer.Exit(cli_entry(scene, port=port, host=host, open_browser=open_browser, window=window,
+                               strict=strict, use_cache=not no_cache))
+
+
+@app.command()
 def schema() -> None:
     """Print the scene JSON Schema (the same as schemas/scene.schema.json)."""
     from ..schema.jsonschema import schema_text

@@ -10,7 +10,6 @@ near to far. Time enters only through ``frame`` (and the scene's fps), never a c
 from __future__ import annotations
 
 import math
-from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
@@ -99,55 +98,111 @@ def _params_from_mtl(mtl, library: AssetLibrary) -> MaterialParams:
 
 
 @dataclass
-class _Instance:
-    name: str
-    mesh: MeshRef
-    program: ProgramKey
-    material: MaterialParams
-    state: RenderState
-    model: np.ndarray
-    sphere: np.ndarray
+class _Rows:
+    """The object tree flattened in pre-order (a parent always precedes its children)."""
+
+    names: list
+    parents: list
+    objs: list
+
+    @classmethod
+    def of(cls, objects) -> "_Rows":
+        names, parents, objs = [], [], []
+        counter = 0
+
+        def walk(children, parent: int) -> None:
+            nonlocal counter
+            for obj in children:
+                counter += 1
+                names.append(obj.name or f"object{counter}")
+                parents.append(parent)
+                objs.append(obj)
+                if obj.children:
+                    walk(obj.children, len(objs) - 1)
+
+        walk(objects, -1)
+        return cls(names, parents, objs)
 
 
-def _object_instances(parsed: ParsedScene, library: AssetLibrary):
-    scene = parsed.scene
-    counter = [0]
+def _world_matrices(rows: _Rows) -> np.ndarray:
+    """parent * child model matrices for every row, vectorised per tree level."""
+    n = len(rows.objs)
+    if n == 0:
+        return np.zeros((0, 4, 4))
+    pos = np.array([o.position for o in rows.objs], np.float64)
+    rot = np.radians(np.array([o.rotation for o in rows.objs], np.float64))
+    scl = np.array([(o.scale,) * 3 if isinstance(o.scale, (int, float)) else o.scale for o in rows.objs],
+                   np.float64)
+    cx, sx = np.cos(rot[:, 0]), np.sin(rot[:, 0])
+    cy, sy = np.cos(rot[:, 1]), np.sin(rot[:, 1])
+    cz, sz = np.cos(rot[:, 2]), np.sin(rot[:, 2])
+    # R = Rz @ Ry @ Rx, written out
+    R = np.empty((n, 3, 3))
+    R[:, 0, 0] = cz * cy
+    R[:, 0, 1] = cz * sy * sx - sz * cx
+    R[:, 0, 2] = cz * sy * cx + sz * sx
+    R[:, 1, 0] = sz * cy
+    R[:, 1, 1] = sz * sy * sx + cz * cx
+    R[:, 1, 2] = sz * sy * cx - cz * sx
+    R[:, 2, 0] = -sy
+    R[:, 2, 1] = cy * sx
+    R[:, 2, 2] = cy * cx
+    local = np.zeros((n, 4, 4))
+    local[:, :3, :3] = R * scl[:, None, :]
+    local[:, :3, 3] = pos
+    local[:, 3, 3] = 1.0
+    parents = np.asarray(rows.parents)
+    if (parents < 0).all():
+        return local
+    world = local.copy()
+    depth = np.zeros(n, np.int64)
+    for i in range(n):
+        if parents[i] >= 0:
+            depth[i] = depth[parents[i]] + 1
+    for d in range(1, int(depth.max()) + 1):
+        idx = np.nonzero(depth == d)[0]
+        world[idx] = world[parents[idx]] @ local[idx]
+    return world
 
-    def walk(objs, parent: np.ndarray, prefix: str):
-        for obj in objs:
-            counter[0] += 1
-            name = obj.name or f"{prefix}object{counter[0]}"
-            model = parent @ tf.trs(obj.position, obj.rotation, obj.scale)
-            key = library.mesh_key(obj.mesh, parsed.base_dir)
-            data = library.mesh(key)
-            centre, radius = data.bounding_sphere()
-            wc = (model @ np.append(centre.astype(np.float64), 1.0))[:3]
-            wr = radius * float(np.max(np.linalg.norm(model[:3, :3], axis=0)))
-            sphere = np.array([*wc, wr])
-            state = RenderState(cull_back=(obj.mesh not in OPEN_MESHES and obj.mesh in m.BUILTIN_MESHES))
-            groups = data.groups or ()
-            for g in groups:
-                if obj.material is not None:
-                    params = _params_from_scene(scene.materials[obj.material], parsed, library)
-                elif g.material is not None and g.material in data.materials:
-                    params = _params_from_mtl(data.materials[g.material], library)
-                else:
-                    params = _params_from_scene(DEFAULT_MATERIAL, parsed, library)
-                prog = program_key(obj.shading, params.texture is not None, data.colors is not None)
-                yield _Instance(name, MeshRef(key, g.start, g.count), prog, params, state, model, sphere)
-            yield from walk(obj.children, model, prefix)
 
-    yield from walk(scene.objects, np.eye(4), "")
-    g = scene.ground
-    if g is not None:
-        mat = scene.materials[g.material] if g.material else DEFAULT_MATERIAL
-        params = _params_from_scene(mat, parsed, library, uv_scale=(g.texture_repeat, g.texture_repeat))
-        key = "builtin:plane"
-        library.mesh(key)
-        model = tf.scaling((g.size, 1.0, g.size))
-        prog = program_key(g.shading, params.texture is not None, False)
-        yield _Instance("ground", MeshRef(key, 0, 2), prog, params, RenderState(cull_back=False), model,
-                        np.array([0.0, 0.0, 0.0, g.size * math.sqrt(0.5)]))
+class _Materials:
+    """MaterialParams per (scene material name | MTL material | default), built once per compile."""
+
+    def __init__(self, parsed: ParsedScene, library: AssetLibrary):
+        self.parsed = parsed
+        self.library = library
+        self._cache: dict = {}
+
+    def scene(self, name: str | None, uv_scale=(1.0, 1.0)) -> MaterialParams:
+        key = ("scene", name, uv_scale)
+        hit = self._cache.get(key)
+        if hit is None:
+            mat = self.parsed.scene.materials[name] if name is not None else DEFAULT_MATERIAL
+            hit = self._cache[key] = _params_from_scene(mat, self.parsed, self.library, uv_scale)
+        return hit
+
+    def mtl(self, mesh_key: str, mtl) -> MaterialParams:
+        key = ("mtl", mesh_key, mtl.name)
+        hit = self._cache.get(key)
+        if hit is None:
+            hit = self._cache[key] = _params_from_mtl(mtl, self.library)
+        return hit
+
+
+def _draw_kinds(obj, mesh_key: str, data, materials: _Materials) -> list[tuple]:
+    """(MeshRef, ProgramKey, MaterialParams, RenderState) for each material group of an object."""
+    state = RenderState(cull_back=(obj.mesh not in OPEN_MESHES and obj.mesh in m.BUILTIN_MESHES))
+    out = []
+    for g in data.groups or ():
+        if obj.material is not None:
+            params = materials.scene(obj.material)
+        elif g.material is not None and g.material in data.materials:
+            params = materials.mtl(mesh_key, data.materials[g.material])
+        else:
+            params = materials.scene(None)
+        prog = program_key(obj.shading, params.texture is not None, data.colors is not None)
+        out.append((MeshRef(mesh_key, g.start, g.count), prog, params, state))
+    return out
 
 
 def compile_frame(parsed: ParsedScene, library: AssetLibrary, frame: int = 0) -> RenderList:
@@ -156,28 +211,72 @@ def compile_frame(parsed: ParsedScene, library: AssetLibrary, frame: int = 0) ->
     cam = camera_data(scene.camera, out.width, out.height)
     planes = frustum_planes(cam.view_projection)
     eye = np.asarray(cam.eye)
+    materials = _Materials(parsed, library)
 
-    culled: list[CulledObject] = []
-    batches: "OrderedDict[tuple, list[_Instance]]" = OrderedDict()
-    culled_names: set[str] = set()
-    for inst in _object_instances(parsed, library):
-        if not spheres_visible(planes, inst.sphere)[0]:
-            if inst.name not in culled_names:
-                culled_names.add(inst.name)
-                culled.append(CulledObject(inst.name))
-            continue
-        batches.setdefault((inst.mesh, inst.program, inst.material, inst.state), []).append(inst)
+    rows = _Rows.of(scene.objects)
+    world = _world_matrices(rows)
+    names = list(rows.names)
+    kind_ids = np.zeros(len(rows.objs) + 1, np.int64)     # + 1 for the ground
+    kind_lists: list[list[tuple]] = []
+    spheres = np.zeros((len(rows.objs), 4))
+    local_spheres: dict[str, tuple] = {}
+    kind_cache: dict[tuple, int] = {}
+    mesh_keys: dict[str, str] = {}
+    for i, obj in enumerate(rows.objs):
+        key = mesh_keys.get(obj.mesh)
+        if key is None:
+            key = mesh_keys[obj.mesh] = library.mesh_key(obj.mesh, parsed.base_dir)
+        ck = (key, obj.mesh, obj.material, obj.shading)
+        kid = kind_cache.get(ck)
+        if kid is None:
+            data = library.mesh(key)
+            local_spheres[key] = data.bounding_sphere()
+            kid = kind_cache[ck] = len(kind_lists)
+            kind_lists.append(_draw_kinds(obj, key, data, materials))
+        kind_ids[i] = kid
+        centre, radius = local_spheres[key]
+        spheres[i, :3] = centre
+        spheres[i, 3] = radius
+    if len(rows.objs):
+        c = np.einsum("nij,nj->ni", world[:, :3, :3], spheres[:, :3]) + world[:, :3, 3]
+        scale = np.linalg.norm(world[:, :3, :3], axis=1).max(axis=1)
+        spheres = np.concatenate([c, (spheres[:, 3] * scale)[:, None]], axis=1)
+
+    g = scene.ground
+    if g is not None:
+        params = materials.scene(g.material, uv_scale=(g.texture_repeat, g.texture_repeat))
+        library.mesh("builtin:plane")
+        names.append("ground")
+        world = np.concatenate([world, tf.scaling((g.size, 1.0, g.size))[None]], axis=0)
+        spheres = np.concatenate([spheres, [[0.0, 0.0, 0.0, g.size * math.sqrt(0.5)]]], axis=0)
+        kind_ids[len(rows.objs)] = len(kind_lists)
+        kind_lists.append([(MeshRef("builtin:plane", 0, 2),
+                            program_key(g.shading, params.texture is not None, False),
+                            params, RenderState(cull_back=False))])
+    kind_ids = kind_ids[: len(names)]
+
+    visible = spheres_visible(planes, spheres) if len(names) else np.zeros(0, bool)
+    culled = [CulledObject(names[i]) for i in np.nonzero(~visible)[0]]
+
+    batches: dict[tuple, np.ndarray] = {}
+    shown = np.nonzero(visible)[0]
+    shown_kinds = kind_ids[shown]
+    for kid in np.unique(shown_kinds):            # rows drawn the same way batch together
+        idx = shown[shown_kinds == kid]
+        for kind in kind_lists[int(kid)]:
+            prev = batches.get(kind)
+            batches[kind] = idx if prev is None else np.sort(np.concatenate([prev, idx]))
 
     items: list[DrawItem] = []
     material_ids: dict[MaterialParams, int] = {}
-    for (mesh, prog, mat, state), insts in batches.items():
-        transforms = np.stack([i.model for i in insts]).astype(np.float32)
-        bounds = np.stack([i.sphere for i in insts]).astype(np.float32)
+    for (mesh, prog, mat, state), idx in batches.items():
+        transforms = world[idx].astype(np.float32)
+        bounds = spheres[idx].astype(np.float32)
         transforms.setflags(write=False)
         bounds.setflags(write=False)
         depth = float(np.min(np.linalg.norm(bounds[:, :3] - eye, axis=1)))
         mid = material_ids.setdefault(mat, len(material_ids))
-        items.append(DrawItem(names=tuple(i.name for i in insts), mesh=mesh, program=prog, material=mat,
+        items.append(DrawItem(names=tuple(names[i] for i in idx), mesh=mesh, program=prog, material=mat,
                               state=state, transforms=transforms, bounds=bounds,
                               sort_key=(prog.defines, mid, depth)))
     items.sort(key=lambda it: it.sort_key)

@@ -1,0 +1,158 @@
+"""Core rendering benchmarks; every number is a ratio against a baseline timed in the same run.
+
+1. A 100k-triangle lit sphere at 1280x720 with 4x MSAA, render + read: ggl's executor against
+   a plain moderngl loop with the same shaders and targets (benchmarks/_plain.py). Target <= 1.15x.
+2. `ggl render scenes/showcase.yaml` as a whole process, against `python -c "import moderngl;
+   ctx = create_standalone_context(backend='egl')"` (the floor any GL tool pays). Target <= 0.6 s.
+3. 1,000 and 10,000 identical cubes: ggl (compile + execute) against one instanced draw. Target <= 1.3x.
+
+Run: .venv/bin/python benchmarks/bench_render.py [--quick]
+"""
+
+from __future__ import annotations
+
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+
+def timeit(fn, repeat: int, warmup: int = 2) -> float:
+    for _ in range(warmup):
+        fn()
+    times = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return statistics.median(times)
+
+
+def interleaved(a, b, repeat):
+    """Median times of a and b, alternating runs so drift hits both equally."""
+    ta, tb = [], []
+    for f in (a, b, a, b):
+        f()
+    for _ in range(repeat):
+        t = time.perf_counter(); a(); ta.append(time.perf_counter() - t)
+        t = time.perf_counter(); b(); tb.append(time.perf_counter() - t)
+    return statistics.median(ta), statistics.median(tb)
+
+
+def scene_file(tmp: Path, objects, width, height, samples=4) -> Path:
+    data = {"ggl": 1, "output": {"width": width, "height": height, "samples": samples},
+            "camera": {"position": [0, 0.4, 2.2], "target": [0, 0, 0], "far": 500},
+            "lights": [{"type": "ambient", "color": [0.05, 0.05, 0.05]},
+                       {"type": "directional", "direction": [-1, -1, -1]},
+                       {"type": "point", "position": [1, 1, 1.5], "color": [0.8, 0.6, 0.4]}],
+            "materials": {"m": {"diffuse": [0.7, 0.5, 0.3], "specular": [0.5, 0.5, 0.5], "shininess": 40}},
+            "objects": objects}
+    p = tmp / "scene.yaml"
+    p.write_text(yaml.safe_dump(data))
+    return p
+
+
+def bench_sphere(tmp: Path, repeat: int) -> float:
+    from ggl_cli.assets.primitives import sphere
+    from ggl_cli.compile import compile_frame
+    from ggl_cli.gpu.executor import _light_uniforms
+    from ggl_cli.pipeline import Renderer, load_scene
+    from _plain import PlainLoop
+
+    mesh = sphere(224, 224)
+    path = scene_file(tmp, [{"name": "ball", "mesh": "sphere", "material": "m", "scale": 1.8}], 1280, 720)
+    r = Renderer()
+    r.library.add_mesh("builtin:sphere", mesh)
+    parsed = load_scene(path)
+    rl = compile_frame(parsed, r.library)
+    item = rl.passes[0].items[0]
+    mat = item.material
+    plain = PlainLoop(r.executor.ctx, mesh, item.transforms, rl.passes[0].camera.view_projection,
+                      rl.passes[0].camera.eye, _light_uniforms(rl.passes[0]),
+                      {"u_mat_ambient": mat.ambient, "u_mat_diffuse": mat.diffuse, "u_mat_specular": mat.specular,
+                       "u_mat_shininess": mat.shininess, "u_mat_emissive": mat.emissive},
+                      item.program.defines, 1280, 720, 4)
+    a = r.executor.execute(rl).pixels
+    b = plain.frame()
+    same = np.array_equal(a, b)
+    t_ggl, t_plain = interleaved(lambda: r.executor.execute(rl), plain.frame, repeat)
+    t_full = timeit(lambda: r.render(parsed), max(3, repeat // 2))
+    r.release()
+    ratio = t_ggl / t_plain
+    print(f"[1] {mesh.triangle_count} triangles, 1280x720, 4x MSAA, render+read:")
+    print(f"    plain moderngl {t_plain * 1000:7.1f} ms | ggl executor {t_ggl * 1000:7.1f} ms | "
+          f"ratio {ratio:.3f} (target <= 1.15) | identical pixels: {same}")
+    print(f"    ggl compile+execute {t_full * 1000:7.1f} ms (ratio {t_full / t_plain:.3f})")
+    return ratio
+
+
+def bench_process(repeat: int) -> float:
+    showcase = ROOT / "scenes" / "showcase.yaml"
+    with tempfile.TemporaryDirectory() as d:
+        out = Path(d) / "s.png"
+        ggl = [sys.executable, "-m", "ggl_cli.cli.main", "render", str(showcase), "-o", str(out)]
+        floor = [sys.executable, "-c", "import moderngl; moderngl.create_standalone_context(backend='egl')"]
+        run = lambda cmd: subprocess.run(cmd, check=True, capture_output=True)  # noqa: E731
+        t_ggl, t_floor = interleaved(lambda: run(ggl), lambda: run(floor), repeat)
+    print(f"[2] `ggl render scenes/showcase.yaml` whole process: {t_ggl:.3f} s (target <= 0.6 s) | "
+          f"python+EGL context floor {t_floor:.3f} s | ratio {t_ggl / t_floor:.2f}")
+    return t_ggl
+
+
+def bench_cubes(tmp: Path, n: int, repeat: int) -> float:
+    from ggl_cli.assets.primitives import cube
+    from ggl_cli.compile import compile_frame
+    from ggl_cli.gpu.executor import _light_uniforms
+    from ggl_cli.pipeline import Renderer, load_scene
+    from _plain import PlainLoop
+
+    side = int(np.ceil(np.sqrt(n)))
+    objs = [{"mesh": "cube", "material": "m", "scale": 0.6 / side,
+             "position": [float((i % side) / side - 0.5), float((i // side) / side - 0.5), 0.0]} for i in range(n)]
+    path = scene_file(tmp, objs, 640, 480)
+    r = Renderer()
+    parsed = load_scene(path)
+    rl = compile_frame(parsed, r.library)
+    assert rl.draw_count == 1, rl.draw_count
+    item = rl.passes[0].items[0]
+    mat = item.material
+    plain = PlainLoop(r.executor.ctx, cube(), item.transforms, rl.passes[0].camera.view_projection,
+                      rl.passes[0].camera.eye, _light_uniforms(rl.passes[0]),
+                      {"u_mat_ambient": mat.ambient, "u_mat_diffuse": mat.diffuse, "u_mat_specular": mat.specular,
+                       "u_mat_shininess": mat.shininess, "u_mat_emissive": mat.emissive},
+                      item.program.defines, 640, 480, 4)
+    same = np.array_equal(r.executor.execute(rl).pixels, plain.frame())
+
+    def ggl_frame():
+        r.executor.execute(compile_frame(parsed, r.library))
+    t_ggl, t_plain = interleaved(ggl_frame, plain.frame, repeat)
+    t_exec = timeit(lambda: r.executor.execute(rl), repeat)
+    r.release()
+    print(f"[3] {n} cubes, 640x480: one instanced draw {t_plain * 1000:7.1f} ms | ggl compile+execute "
+          f"{t_ggl * 1000:7.1f} ms | ratio {t_ggl / t_plain:.3f} (target <= 1.3) | execute only "
+          f"{t_exec / t_plain:.3f} | identical pixels: {same}")
+    return t_ggl / t_plain
+
+
+def main() -> None:
+    quick = "--quick" in sys.argv
+    rep = 5 if quick else 15
+    with tempfile.TemporaryDirectory() as d:
+        tmp = Path(d)
+        bench_sphere(tmp, rep)
+        bench_process(3 if quick else 9)
+        for n in (1000, 10000):
+            bench_cubes(tmp, n, rep)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,51 @@
+# yaml-language-server: $schema=../schemas/scene.schema.json
+# The showcase: every light type, textured ground, built-in meshes, an OBJ model and children.
+ggl: 1
+output:
+  width: 640
+  height: 480
+  samples: 4
+  background: "#1b2230"
+camera:
+  position: [4.2, 3.1, 6.4]
+  target: [0, 0.7, 0]
+  fov: 45
+lights:
+  - {type: ambient, color: [0.06, 0.06, 0.08]}
+  - {type: directional, direction: [-0.6, -1.0, -0.4], color: [1.0, 0.95, 0.85], intensity: 0.55}
+  - type: point
+    position: [-2.2, 1.6, 1.8]
+    color: "#ff9a3c"
+    intensity: 2.0
+    attenuation: {constant: 1.0, linear: 0.35, quadratic: 0.25}
+  - type: spot
+    position: [1.8, 4.5, -1.2]
+    direction: [-0.25, -1, 0.2]
+    inner_cone: 22
+    outer_cone: 38
+    exponent: 1.5
+    color: [0.55, 0.75, 1.0]
+    intensity: 1.6
+materials:
+  floor: {diffuse: [0.8, 0.8, 0.8], specular: [0.1, 0.1, 0.1], shininess: 16, texture: ../assets/textures/checker.png}
+  marble: {diffuse: [0.9, 0.9, 0.9], specular: [0.8, 0.8, 0.8], shininess: 96, texture: ../assets/textures/marble.png}
+  brick: {diffuse: [0.9, 0.9, 0.9], specular: [0.05, 0.05, 0.05], shininess: 8, texture: ../assets/textures/bricks.png}
+  gold: {ambient: [0.9, 0.7, 0.3], diffuse: [0.85, 0.62, 0.2], specular: [1.0, 0.85, 0.5], shininess: 48}
+  jade: {diffuse: "#3aa37a", specular: [0.4, 0.4, 0.4], shininess: 32}
+  lamp: {diffuse: [1.0, 0.75, 0.45], emissive: [1.0, 0.6, 0.25]}
+  grid: {diffuse: [1, 1, 1], texture: ../assets/textures/uv_grid.png}
+ground: {size: 14, material: floor, texture_repeat: 3}
+objects:
+  - {name: marble_ball, mesh: sphere, material: marble, position: [0, 0.75, 0], scale: 1.5}
+  - {name: brick_block, mesh: cube, material: brick, position: [-1.9, 0.5, -1.1], rotation: [0, 25, 0]}
+  - {name: knot, mesh: ../assets/meshes/torus_knot.obj, material: gold, position: [2.0, 0.9, 0.6], rotation: [20, 30, 0], scale: 1.4}
+  - name: pedestal
+    mesh: cylinder
+    material: jade
+    position: [-0.6, 0.25, 2.0]
+    scale: [0.8, 0.5, 0.8]
+    children:
+      - {name: cone_on_top, mesh: cone, material: jade, position: [0, 1.5, 0], scale: [0.9, 2.0, 0.9], shading: phong}
+  - {name: lamp_bulb, mesh: sphere, material: lamp, position: [-2.2, 1.6, 1.8], scale: 0.18, shading: unlit}
+  - {name: ring, mesh: torus, material: gold, position: [0.9, 0.15, 2.3], rotation: [0, 0, 0], scale: 0.9, shading: blinn_vertex}
+  - {name: tile, mesh: quad, material: grid, position: [1.2, 1.1, -2.6], rotation: [0, -20, 0], scale: 1.6}
