@@ -194,3 +194,17 @@ def test_background_is_encoded_like_shaded_colours(render_dict):
     scene["output"]["background"] = "#336699"
     img = render_dict(scene, "s.yaml")
     assert tuple(img[0, 0]) == (0x33, 0x66, 0x99)  # hex is sRGB: decoded, then encoded again
+
+
+def test_sixteen_lights_all_contribute(render_dict):
+    rng = np.random.default_rng(3)
+    lights = [{"type": "point", "position": [float(x), float(y), float(z)], "color": [0.06, 0.05, 0.04],
+               "attenuation": {"constant": 1.0, "linear": 0.1, "quadratic": 0.05}}
+              for x, y, z in zip(rng.uniform(-3, 3, 16), rng.uniform(0.5, 3, 16), rng.uniform(-2, 2, 16))]
+    lights += [{"type": "directional", "direction": [0.1 * i - 0.8, -1, 0.05 * i], "color": [0.02, 0.02, 0.03]}
+               for i in range(16)]
+    mat = {"diffuse": [0.9, 0.9, 0.9], "specular": [0.2, 0.2, 0.2], "shininess": 10}
+    img = render_dict(ground_scene(lights, mat))
+    assert_close(img, expected(lights, mat))
+    fewer = render_dict(ground_scene(lights[:31], mat), "fewer.yaml")
+    assert not np.array_equal(img, fewer)          # the 32nd light is not dropped

@@ -10,6 +10,7 @@ near to far. Time enters only through ``frame`` (and the scene's fps), never a c
 from __future__ import annotations
 
 import math
+import operator
 from dataclasses import dataclass
 
 import numpy as np
@@ -107,6 +108,9 @@ class _Rows:
 
     @classmethod
     def of(cls, objects) -> "_Rows":
+        if not any(o.children for o in objects):      # flat scenes: no walk needed
+            return cls([o.name or f"object{i + 1}" for i, o in enumerate(objects)], [-1] * len(objects),
+                       list(objects))
         names, parents, objs = [], [], []
         counter = 0
 
@@ -131,8 +135,11 @@ def _world_matrices(rows: _Rows) -> np.ndarray:
         return np.zeros((0, 4, 4))
     pos = np.array([o.position for o in rows.objs], np.float64)
     rot = np.radians(np.array([o.rotation for o in rows.objs], np.float64))
-    scl = np.array([(o.scale,) * 3 if isinstance(o.scale, (int, float)) else o.scale for o in rows.objs],
-                   np.float64)
+    scl = np.array([o.scale for o in rows.objs], dtype=object)
+    if all(isinstance(v, (int, float)) for v in scl):
+        scl = np.repeat(scl.astype(np.float64)[:, None], 3, axis=1)
+    else:
+        scl = np.array([(v,) * 3 if isinstance(v, (int, float)) else v for v in scl], np.float64)
     cx, sx = np.cos(rot[:, 0]), np.sin(rot[:, 0])
     cy, sy = np.cos(rot[:, 1]), np.sin(rot[:, 1])
     cz, sz = np.cos(rot[:, 2]), np.sin(rot[:, 2])
@@ -205,6 +212,12 @@ def _draw_kinds(obj, mesh_key: str, data, materials: _Materials) -> list[tuple]:
     return out
 
 
+def _pick(names: list[str], idx) -> tuple[str, ...]:
+    if len(idx) == 1:
+        return (names[int(idx[0])],)
+    return tuple(operator.itemgetter(*idx.tolist())(names))
+
+
 def compile_frame(parsed: ParsedScene, library: AssetLibrary, frame: int = 0) -> RenderList:
     scene = parsed.scene
     out = scene.output
@@ -216,27 +229,24 @@ def compile_frame(parsed: ParsedScene, library: AssetLibrary, frame: int = 0) ->
     rows = _Rows.of(scene.objects)
     world = _world_matrices(rows)
     names = list(rows.names)
-    kind_ids = np.zeros(len(rows.objs) + 1, np.int64)     # + 1 for the ground
-    kind_lists: list[list[tuple]] = []
-    spheres = np.zeros((len(rows.objs), 4))
-    local_spheres: dict[str, tuple] = {}
+    kind_lists: list[list[tuple]] = []           # per distinct (mesh, material, shading)
+    kind_spheres: list[tuple] = []
     kind_cache: dict[tuple, int] = {}
-    mesh_keys: dict[str, str] = {}
-    for i, obj in enumerate(rows.objs):
-        key = mesh_keys.get(obj.mesh)
-        if key is None:
-            key = mesh_keys[obj.mesh] = library.mesh_key(obj.mesh, parsed.base_dir)
-        ck = (key, obj.mesh, obj.material, obj.shading)
+    ids: list[int] = []
+    for obj in rows.objs:
+        ck = (obj.mesh, obj.material, obj.shading)
         kid = kind_cache.get(ck)
         if kid is None:
+            key = library.mesh_key(obj.mesh, parsed.base_dir)
             data = library.mesh(key)
-            local_spheres[key] = data.bounding_sphere()
+            centre, radius = data.bounding_sphere()
             kid = kind_cache[ck] = len(kind_lists)
             kind_lists.append(_draw_kinds(obj, key, data, materials))
-        kind_ids[i] = kid
-        centre, radius = local_spheres[key]
-        spheres[i, :3] = centre
-        spheres[i, 3] = radius
+            kind_spheres.append((*centre, radius))
+        ids.append(kid)
+    kind_ids = np.zeros(len(rows.objs) + 1, np.int64)     # + 1 for the ground
+    kind_ids[: len(ids)] = ids
+    spheres = np.asarray(kind_spheres, np.float64).reshape(-1, 4)[kind_ids[: len(ids)]]
     if len(rows.objs):
         c = np.einsum("nij,nj->ni", world[:, :3, :3], spheres[:, :3]) + world[:, :3, 3]
         scale = np.linalg.norm(world[:, :3, :3], axis=1).max(axis=1)
@@ -276,7 +286,7 @@ def compile_frame(parsed: ParsedScene, library: AssetLibrary, frame: int = 0) ->
         bounds.setflags(write=False)
         depth = float(np.min(np.linalg.norm(bounds[:, :3] - eye, axis=1)))
         mid = material_ids.setdefault(mat, len(material_ids))
-        items.append(DrawItem(names=tuple(names[i] for i in idx), mesh=mesh, program=prog, material=mat,
+        items.append(DrawItem(names=_pick(names, idx), mesh=mesh, program=prog, material=mat,
                               state=state, transforms=transforms, bounds=bounds,
                               sort_key=(prog.defines, mid, depth)))
     items.sort(key=lambda it: it.sort_key)
