@@ -58,3 +58,20 @@ def test_renders_are_deterministic(tmp_path):
     with Renderer() as r2:
         c = r2.render(scene).pixels
     assert a.tobytes() == b.tobytes() == c.tobytes()
+
+
+def test_several_renderers_in_one_process(tmp_path):
+    """Each executor makes its own context current while it draws: creating or releasing
+    another renderer in between does not disturb it."""
+    scene = write(tmp_path, "a.yaml", [{"mesh": "sphere"}, {"mesh": "cube", "position": [1, 0, 0]}])
+    a = Renderer()
+    first = a.render(scene).pixels
+    b = Renderer()
+    assert b.render(scene).pixels.tobytes() == first.tobytes()
+    assert a.render(scene).pixels.tobytes() == first.tobytes()
+    b.release()
+    assert a.render(scene).pixels.tobytes() == first.tobytes()
+    with Renderer() as c:
+        c.render(scene)
+    assert a.render(scene).pixels.tobytes() == first.tobytes()
+    a.release()

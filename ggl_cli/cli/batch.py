@@ -1,36 +1,119 @@
-"""Batch rendering: scenes to DIR/<stem>.png, in N worker processes each with its own GL context.
+"""Batch rendering (``ggl render a.yaml b.yaml --out-dir DIR --jobs N``): scenes to DIR/<stem>.png.
 
-A failing scene does not stop the others; a summary is printed at the end; exit 2 when any
-scene failed (3 when the failure was the GPU itself)."""
+With ``--jobs 1`` the scenes render in this process with one warm renderer. With N > 1 they
+render in N *spawned* worker processes (never forked: a GL context must not be shared across
+a fork), each with its own warm renderer and GL context, handed one scene at a time so
+a slow scene does not hold up a whole share. Each worker's llvmpipe gets its share of the
+cores (``LP_NUM_THREADS`` = cores // N unless set). Outputs are byte-identical whatever N is (the
+same renderer, metadata and encoder in every process).
+
+A failing scene does not stop the others; a worker that crashes (a GL driver fault) only
+costs the scenes it was rendering, which are retried once each in a fresh process. A
+summary is printed at the end; exit 0 when every scene rendered, 2 when any failed (3 when
+all failed because of the GPU itself).
+"""
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 import typer
 
 from ..errors import GglError
 
+#: One scene's outcome: (scene, exit code, output path or error text, warnings).
+Outcome = tuple[str, int, str, list[str]]
 
-def _render_chunk(args) -> list[tuple[str, int, str, list[str]]]:
-    scenes, out_dir, stats, strict, use_cache = args
+_WORKER: dict = {}
+
+
+def _init_worker(out_dir: str, stats: bool, strict: bool, use_cache: bool, own_process: bool,
+                 lp_threads: int = 0) -> None:
+    """Set up this process's warm renderer (its GL context is created on the first render).
+
+    ``lp_threads``: the share of the cores for this worker's llvmpipe rasteriser, unless the
+    user set ``LP_NUM_THREADS`` (N workers each running one thread per core would
+    oversubscribe the machine N times). Other drivers ignore it; the pixels do not depend on it.
+    """
+    import os
+    if lp_threads > 0:
+        os.environ.setdefault("LP_NUM_THREADS", str(lp_threads))
     from ..pipeline import Renderer
-    from .render_cmd import render_one_to
-    results = []
     renderer = Renderer(strict=strict, use_cache=use_cache)
+    _WORKER.update(renderer=renderer, out_dir=out_dir, stats=stats)
+    if own_process:   # release the GL context when the worker process exits
+        from multiprocessing.util import Finalize
+        Finalize(renderer, renderer.release, exitpriority=10)
+
+
+def _release_worker() -> None:
+    r = _WORKER.pop("renderer", None)
+    if r is not None:
+        r.release()
+
+
+def _render_scene(scene: str) -> Outcome:
+    """Render one scene with this process's renderer; never raises for a scene's problem."""
+    from .render_cmd import render_one_to
+    renderer = _WORKER["renderer"]
+    target = Path(_WORKER["out_dir"]) / (Path(scene).stem + ".png")
     try:
-        for scene in scenes:
-            target = Path(out_dir) / (Path(scene).stem + ".png")
+        warnings = render_one_to(renderer, Path(scene), target, _WORKER["stats"])
+        return (scene, 0, str(target), [w.format() for w in warnings])
+    except GglError as exc:
+        return (scene, exc.exit_code, exc.format(), [])
+    except Exception as exc:  # noqa: BLE001 - one broken scene must not stop the batch
+        return (scene, 3, f"{scene}: internal error: {type(exc).__name__}: {exc}", [])
+
+
+def _crashed(scene: str, exc: BaseException) -> Outcome:
+    return (scene, 3, f"{scene}: the worker process rendering it died ({type(exc).__name__}: {exc}); "
+                      f"the GL driver may have crashed: try ggl doctor, or --jobs 1", [])
+
+
+def _run_pool(names: list[str], jobs: int, initargs: tuple) -> dict[str, Outcome | BaseException]:
+    """Render ``names`` in ``jobs`` spawned workers; a scene lost to a crash maps to the exception."""
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+    from concurrent.futures.process import BrokenProcessPool
+
+    import os
+    out: dict[str, Outcome | BaseException] = {}
+    lp_threads = max(1, (os.cpu_count() or 1) // jobs)
+    pool = ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn"),
+                               initializer=_init_worker, initargs=initargs + (True, lp_threads))
+    try:
+        futures = {name: pool.submit(_render_scene, name) for name in names}
+        for name, fut in futures.items():
             try:
-                warnings = render_one_to(renderer, Path(scene), target, stats)
-                results.append((scene, 0, str(target), [w.format() for w in warnings]))
-            except GglError as exc:
-                results.append((scene, exc.exit_code, exc.format(), []))
-            except Exception as exc:  # noqa: BLE001
-                results.append((scene, 3, f"{scene}: internal error: {type(exc).__name__}: {exc}", []))
+                out[name] = fut.result()
+            except BrokenProcessPool as exc:
+                out[name] = exc
+    except KeyboardInterrupt:
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
     finally:
-        renderer.release()
-    return results
+        pool.shutdown(wait=True, cancel_futures=True)
+    return out
+
+
+def render_batch(names: list[str], out_dir: str, jobs: int, stats: bool, strict: bool,
+                 use_cache: bool) -> list[Outcome]:
+    """Render every scene into ``out_dir``; outcomes in the order given."""
+    initargs = (out_dir, stats, strict, use_cache)
+    jobs = max(1, min(jobs, len(names)))
+    if jobs == 1:
+        _init_worker(*initargs, False)
+        try:
+            return [_render_scene(n) for n in names]
+        finally:
+            _release_worker()
+    got = _run_pool(names, jobs, initargs)
+    for name in [n for n in names if isinstance(got[n], BaseException)]:
+        retry = _run_pool([name], 1, initargs)[name]     # alone in a fresh process
+        got[name] = _crashed(name, retry) if isinstance(retry, BaseException) else retry
+    return [got[n] for n in names]  # type: ignore[misc]
 
 
 def run_batch(scenes: list[Path], out_dir: Path, jobs: int, stats: bool, strict: bool, use_cache: bool) -> int:
@@ -42,17 +125,9 @@ def run_batch(scenes: list[Path], out_dir: Path, jobs: int, stats: bool, strict:
         stems[s.stem] = s
     out_dir.mkdir(parents=True, exist_ok=True)
     names = [str(s) for s in scenes]
-    jobs = max(1, min(jobs, len(names)))
-    if jobs == 1:
-        results = _render_chunk((names, str(out_dir), stats, strict, use_cache))
-    else:
-        import multiprocessing as mp
-        chunks = [names[i::jobs] for i in range(jobs)]
-        ctx = mp.get_context("spawn")
-        with ctx.Pool(jobs) as pool:
-            parts = pool.map(_render_chunk, [(c, str(out_dir), stats, strict, use_cache) for c in chunks])
-        by_scene = {r[0]: r for part in parts for r in part}
-        results = [by_scene[n] for n in names]
+    t0 = time.perf_counter()
+    results = render_batch(names, str(out_dir), jobs, stats, strict, use_cache)
+    seconds = time.perf_counter() - t0
     failed = 0
     worst = 0
     for scene, code, text, warnings in results:
@@ -62,8 +137,12 @@ def run_batch(scenes: list[Path], out_dir: Path, jobs: int, stats: bool, strict:
             failed += 1
             worst = max(worst, code)
             typer.echo(text, err=True)
+    workers = max(1, min(jobs, len(names)))
     typer.echo(f"rendered {len(results) - failed} of {len(results)} scenes into {out_dir}"
-               + (f"; {failed} failed" if failed else ""), err=True)
+               + (f"; {failed} failed" if failed else "")
+               + f" ({seconds:.1f} s, {workers} worker{'s' if workers > 1 else ''})", err=True)
     if not failed:
         return 0
+    if worst == 3:
+        typer.echo("(a GL failure: run `ggl doctor` to check this machine's OpenGL)", err=True)
     return 3 if worst == 3 and failed == len(results) else 2

@@ -1,17 +1,29 @@
-"""pytest plugin (entry point ``ggl``): golden-image options and the ``ggl_golden`` fixture.
+"""pytest plugin (entry point ``ggl``): golden-image options and fixtures.
 
 Owns the command-line options (``--update-goldens`` for the project's own tests,
-``--ggl-update-goldens`` for the fixture) and the ``ggl_golden`` fixture, which compares
-an image array with ``<test folder>/goldens/<name>.png``. On a mismatch it saves the new
-image, the amplified difference and the failing-pixel mask under ``<test folder>/_failures/``
-and fails the test with the metrics. With either update option, missing or failing goldens
-are (re)written; passing ones are left untouched. Loaded into every pytest run, so nothing
-heavy is imported until the fixture is used.
+``--ggl-update-goldens`` for the fixtures) and three fixtures:
+
+- ``ggl_golden(image, name, tolerance=None, meta=None)`` compares an image array with
+  ``<test folder>/goldens/<name>.png``;
+- ``ggl_scene_golden(scene, name=None, tolerance=None)`` renders a scene (a path to a
+  YAML file, relative paths from the test's folder, or a dict) with a warm session
+  renderer and compares the image the same way (golden name: the file's stem, or the
+  test's name for a dict). The tolerance is the argument, else the scene's ``test:``
+  block, else the default rule;
+- ``ggl_renderer``: the session's warm :class:`~ggl_cli.pipeline.Renderer` (one GL context).
+
+On a mismatch the new image, the amplified difference and the failing-pixel mask are saved
+under ``<test folder>/_failures/`` and the test fails with the metrics. With either update
+option, missing or failing goldens are (re)written (with renderer metadata for scenes);
+passing ones are left untouched. Loaded into every pytest run, so nothing heavy is imported
+until a fixture is used.
 """
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -21,7 +33,12 @@ def pytest_addoption(parser):
     group.addoption("--update-goldens", action="store_true", default=False,
                     help="rewrite golden images of the project's own tests")
     group.addoption("--ggl-update-goldens", action="store_true", default=False,
-                    help="rewrite missing or failing goldens used by the ggl_golden fixture")
+                    help="rewrite missing or failing goldens used by the ggl_golden and "
+                         "ggl_scene_golden fixtures")
+
+
+def _update_requested(config) -> bool:
+    return bool(config.getoption("--ggl-update-goldens") or config.getoption("--update-goldens"))
 
 
 class GoldenChecker:
@@ -39,7 +56,9 @@ class GoldenChecker:
         """Assert ``image`` matches the golden ``name``; returns the CompareResult (or None
         when the golden was just written)."""
         from ggl_cli.golden.compare import compare_images, load_png, png_bytes
-        from ggl_cli.golden.metadata import atomic_write_bytes, write_png_with_metadata
+        from ggl_cli.golden.metadata import (atomic_write_bytes, encode_png_with_metadata,
+                                             read_png_metadata, renderer_mismatch,
+                                             write_png_with_metadata)
 
         golden = self.path_for(name)
         if not golden.exists():
@@ -48,6 +67,8 @@ class GoldenChecker:
                 return None
             pytest.fail(f"golden {golden} is missing; run pytest with --ggl-update-goldens "
                         f"to create it", pytrace=False)
+        if golden.read_bytes() == encode_png_with_metadata(image, meta or {}):
+            return compare_images(image, image, tolerance)      # same bytes: identical
         result = compare_images(image, load_png(golden), tolerance)
         if result.passed:
             return result
@@ -58,14 +79,86 @@ class GoldenChecker:
         atomic_write_bytes(stem.with_name(stem.name + ".new.png"), png_bytes(result.actual))
         atomic_write_bytes(stem.with_name(stem.name + ".diff.png"), png_bytes(result.diff_image()))
         atomic_write_bytes(stem.with_name(stem.name + ".mask.png"), png_bytes(result.mask_image()))
+        note = ""
+        if meta:
+            warning = renderer_mismatch(read_png_metadata(golden), meta)
+            if warning:
+                note = f"; warning: {warning}"
         pytest.fail(f"golden {golden} differs: {result.reason} "
-                    f"(new image, difference and mask in {self.failures_dir})", pytrace=False)
+                    f"(new image, difference and mask in {self.failures_dir}){note}", pytrace=False)
+
+
+def _safe_name(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9._-]+", "_", text).strip("._") or "scene"
+
+
+class SceneGoldenChecker:
+    """Callable behind ``ggl_scene_golden``: ``ggl_scene_golden(scene, name=None, tolerance=None)``.
+
+    Returns the render's :class:`~ggl_cli.pipeline.RenderResult` with ``.compare`` set to the
+    CompareResult (None when the golden was just written)."""
+
+    def __init__(self, checker: GoldenChecker, renderer_fn, test_dir: Path, test_name: str):
+        self.checker = checker
+        self._renderer_fn = renderer_fn
+        self.test_dir = test_dir
+        self.test_name = test_name
+
+    def parse(self, scene: Any, name: str):
+        from ggl_cli.errors import GglError
+        from ggl_cli.pipeline import load_scene
+        try:
+            if isinstance(scene, dict):
+                import yaml
+
+                from ggl_cli.io.yamlmarks import load_yaml_text
+                from ggl_cli.schema.validate import validate_scene
+                text = yaml.safe_dump(scene, sort_keys=False)
+                path = self.test_dir / f"{name}.yaml"   # relative assets resolve from the test folder
+                data, marks = load_yaml_text(text, f"{path} (scene dict)")
+                return validate_scene(data, marks, path, text)
+            p = Path(scene)
+            return load_scene(p if p.is_absolute() else self.test_dir / p)
+        except GglError as exc:
+            pytest.fail(f"scene {name}: {exc.format()}", pytrace=False)
+
+    def __call__(self, scene: Any, name: str | None = None, tolerance=None):
+        from ggl_cli.errors import GglError
+        from ggl_cli.golden.runner import golden_metadata, make_current, tolerance_for
+        if name is None:
+            name = _safe_name(self.test_name if isinstance(scene, dict) else Path(scene).stem)
+        parsed = self.parse(scene, name)
+        if tolerance is None:
+            tolerance = tolerance_for(parsed.scene.test)
+        renderer = self._renderer_fn()
+        try:
+            make_current(renderer)
+            result = renderer.render(parsed)
+        except GglError as exc:
+            pytest.fail(f"scene {name} did not render: {exc.format()}", pytrace=False)
+        meta = golden_metadata(renderer, parsed.path)
+        result.compare = self.checker(result.pixels, name, tolerance, meta)
+        return result
+
+
+@pytest.fixture(scope="session")
+def ggl_renderer():
+    """One warm ggl Renderer (one GL context) for the whole test session."""
+    from ggl_cli.pipeline import Renderer
+    r = Renderer()
+    yield r
+    r.release()
 
 
 @pytest.fixture
 def ggl_golden(request) -> GoldenChecker:
     """Compare an image with ``<test folder>/goldens/<name>.png`` (see :class:`GoldenChecker`)."""
     folder = Path(request.path).parent
-    cfg = request.config
-    update = bool(cfg.getoption("--ggl-update-goldens") or cfg.getoption("--update-goldens"))
-    return GoldenChecker(folder / "goldens", folder / "_failures", update)
+    return GoldenChecker(folder / "goldens", folder / "_failures", _update_requested(request.config))
+
+
+@pytest.fixture
+def ggl_scene_golden(request, ggl_golden) -> SceneGoldenChecker:
+    """Render a scene (path or dict) and compare it with ``<test folder>/goldens/<name>.png``."""
+    return SceneGoldenChecker(ggl_golden, lambda: request.getfixturevalue("ggl_renderer"),
+                              Path(request.path).parent, request.node.name)

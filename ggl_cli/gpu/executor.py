@@ -68,6 +68,12 @@ class Executor:
         if self._released:
             return
         self._released = True
+        with self.ctx:
+            self._release_all()
+        if self._owns_ctx:
+            self.ctx.release()
+
+    def _release_all(self) -> None:
         self._release_held(self._held)
         self._held = []
         for cs in list(self._encode):
@@ -76,8 +82,6 @@ class Executor:
         if self._target is not None:
             self._target.release()
             self._target = None
-        if self._owns_ctx:
-            self.ctx.release()
 
     def _release_held(self, held) -> None:
         for kind, key in held:
@@ -107,7 +111,13 @@ class Executor:
         return self._target
 
     def execute(self, rl: RenderList) -> Frame:
+        """Draw ``rl`` and read it back. Makes this executor's context current for the duration,
+        so several executors (renderers) can live in one process."""
         self._check_limits(rl)
+        with self.ctx:
+            return self._execute(rl)
+
+    def _execute(self, rl: RenderList) -> Frame:
         before = {k: (c.counters.uploads, c.counters.reuses) for k, c in self.resources.caches().items()}
         rel_before = {k: c.counters.releases for k, c in self.resources.caches().items()}
         held: list[tuple[str, object]] = []

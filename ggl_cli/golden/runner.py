@@ -1,0 +1,430 @@
+"""Running golden tests (``ggl test``) and comparing two image files (``ggl diff``).
+
+Owns the domain side of both commands: expanding scene arguments, choosing each scene's
+tolerance (CLI flag > the scene's ``test:`` block > the default rule), finding its golden
+(``DIR/<stem>.png``, or ``DIR/<renderer-slug>/<stem>.png`` first with per-renderer goldens),
+rendering every scene with one warm :class:`~ggl_cli.pipeline.Renderer`, the byte-equal
+fast path, ``--update`` (only missing or failing goldens are written), the renderer
+mismatch warning, the run's exit code, and writing the run's reports (HTML + JSON,
+JUnit, GitHub step summary). It returns values and raises typed errors; the CLI prints.
+
+A scene that cannot be loaded or rendered does not stop the run: it ends as status
+``error`` and the run's exit code becomes that error's code (2 for bad input, 3 for a GL
+failure). Only an unusable OpenGL (:class:`~ggl_cli.errors.GpuUnavailable`) stops the run.
+"""
+
+from __future__ import annotations
+
+import re
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Iterable, Sequence
+
+from ggl_cli.errors import GglError, GpuUnavailable, OptionError
+from ggl_cli.golden.compare import Tolerance
+
+if TYPE_CHECKING:  # pragma: no cover
+    import numpy as np
+
+    from ggl_cli.golden.compare import CompareResult
+    from ggl_cli.golden.report import SceneResult
+    from ggl_cli.pipeline import Renderer
+
+#: File patterns a directory argument expands to (non-recursive, sorted by name).
+SCENE_GLOBS: tuple[str, ...] = ("*.yaml",)
+#: Where ``ggl test`` writes its report when something did not pass and --report is not given.
+DEFAULT_REPORT_DIR = Path("ggl-report")
+
+
+# -- inputs -------------------------------------------------------------------------------
+
+def expand_scenes(inputs: Iterable[str | Path]) -> list[Path]:
+    """Scene files from files and directories (a directory gives its ``*.yaml``, sorted).
+
+    A path that does not exist is kept (it ends as a per-scene ``error``); a directory
+    without scenes, or two scenes with the same stem (they would share one golden), raise
+    :class:`OptionError`.
+    """
+    out: list[Path] = []
+    for raw in inputs:
+        p = Path(raw)
+        if p.is_dir():
+            found = sorted({f for g in SCENE_GLOBS for f in p.glob(g) if f.is_file()})
+            if not found:
+                raise OptionError(f"{p}: directory has no scene files ({', '.join(SCENE_GLOBS)})")
+            out.extend(found)
+        else:
+            out.append(p)
+    if not out:
+        raise OptionError("no scenes given")
+    seen: dict[str, Path] = {}
+    unique: list[Path] = []
+    for s in out:
+        if s.stem in seen:
+            if seen[s.stem].resolve() == s.resolve():
+                continue            # the same file twice: test it once
+            raise OptionError(f"{s}: same golden name as {seen[s.stem]} ({s.stem}.png); "
+                              f"rename one of them")
+        seen[s.stem] = s
+        unique.append(s)
+    return unique
+
+
+def renderer_slug(renderer: str) -> str:
+    """A folder name for a GL_RENDERER string: parenthesised details dropped, lower case.
+
+    ``llvmpipe (LLVM 15.0.6, 256 bits)`` -> ``llvmpipe``;
+    ``NVIDIA GeForce RTX 3080/PCIe/SSE2`` -> ``nvidia-geforce-rtx-3080-pcie-sse2``.
+    """
+    s = re.sub(r"\([^)]*\)", " ", renderer or "")
+    s = re.sub(r"[^a-z0-9]+", "-", s.lower()).strip("-")
+    return s[:80] or "unknown-renderer"
+
+
+def tolerance_for(settings: object | None, threshold: int | None = None,
+                  max_failed: float | None = None) -> Tolerance:
+    """The rule for one scene: each CLI value (when given) overrides the scene's ``test:``
+    block, which overrides the default (5/255, 0.1 %). Fields are taken one by one."""
+    t = Tolerance()
+    pt, mf = t.pixel_threshold, t.max_failed_fraction
+    if settings is not None:
+        pt = int(getattr(settings, "pixel_threshold", pt))
+        mf = float(getattr(settings, "max_failed_fraction", mf))
+    if threshold is not None:
+        pt = int(threshold)
+    if max_failed is not None:
+        mf = float(max_failed)
+    return Tolerance(pixel_threshold=pt, max_failed_fraction=mf)
+
+
+def golden_metadata(renderer: "Renderer", scene: Path) -> dict[str, str]:
+    """What a golden records: ``renderer``, ``gl_version``, ``ggl_version``, ``scene``."""
+    from ggl_cli import __version__
+    info = renderer.gpu_info()
+    return {"renderer": info.renderer, "gl_version": info.version,
+            "ggl_version": __version__, "scene": Path(scene).name}
+
+
+def make_current(renderer: "Renderer") -> None:
+    """Make ``renderer``'s GL context the current one (creating it if needed).
+
+    A process may hold several renderers (a test session's and one per in-process ``ggl
+    test`` run); creating or releasing another context leaves this one not current, and
+    drawing then reads garbage or crashes. Called before every render."""
+    ctx = getattr(renderer.executor, "ctx", None)
+    if ctx is not None:
+        ctx.__enter__()     # moderngl: make current (the previous one is only remembered)
+
+
+# -- ggl test -----------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class TestOptions:
+    """What ``ggl test`` was asked to do (``threshold``/``max_failed`` None: not given)."""
+
+    __test__ = False   # not a pytest test class
+
+    goldens: Path
+    update: bool = False
+    threshold: int | None = None
+    max_failed: float | None = None
+    renderer_goldens: bool = False
+    strict: bool = False
+    use_cache: bool = True
+
+    def __post_init__(self) -> None:
+        tolerance_for(None, self.threshold, self.max_failed)   # validates (OptionError)
+        if Path(self.goldens).exists() and not Path(self.goldens).is_dir():
+            raise OptionError(f"{self.goldens}: --goldens is not a directory")
+
+
+@dataclass
+class TestRun:
+    """The outcome of a run: one :class:`SceneResult` per scene, in the order tested."""
+
+    __test__ = False
+
+    results: list["SceneResult"]
+    codes: list[int]                 # per result: 0, 1 (fail/missing) or the error's exit code
+    renderer: str
+    gl_version: str
+    slug: str
+    warnings: list[str] = field(default_factory=list)   # asset warnings, "scene: message"
+    seconds: float = 0.0
+
+    @property
+    def exit_code(self) -> int:
+        """0 all passed (or updated); 1 a mismatch or missing golden; 2/3 a scene error
+        (the highest code wins, so a bad scene is not hidden by a mismatch)."""
+        return max(self.codes, default=0)
+
+    def counts(self) -> dict[str, int]:
+        from ggl_cli.golden.report import count_statuses
+        return count_statuses(self.results)
+
+    def renderer_warnings(self) -> list[tuple[str, str]]:
+        return [(r.name, r.renderer_warning) for r in self.results if r.renderer_warning]
+
+
+class GoldenRunner:
+    """Tests scenes against goldens with one warm renderer (pass one in to share it)."""
+
+    def __init__(self, options: TestOptions, renderer: "Renderer | None" = None):
+        self.options = options
+        self._own = renderer is None
+        if renderer is None:
+            from ggl_cli.pipeline import Renderer
+            renderer = Renderer(strict=options.strict, use_cache=options.use_cache)
+        self.renderer = renderer
+
+    def close(self) -> None:
+        if self._own:
+            self.renderer.release()
+
+    def __enter__(self) -> "GoldenRunner":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    # -- golden locations --------------------------------------------------------------
+
+    def slug(self) -> str:
+        return renderer_slug(self.renderer.gpu_info().renderer)
+
+    def golden_candidates(self, stem: str) -> list[Path]:
+        """Where the golden of ``stem`` is looked for, first match wins."""
+        base = Path(self.options.goldens)
+        if self.options.renderer_goldens:
+            return [base / self.slug() / f"{stem}.png", base / f"{stem}.png"]
+        return [base / f"{stem}.png"]
+
+    def golden_target(self, stem: str) -> Path:
+        """Where ``--update`` writes the golden of ``stem``."""
+        return self.golden_candidates(stem)[0]
+
+    # -- running -----------------------------------------------------------------------
+
+    def run(self, scenes: Sequence[str | Path]) -> TestRun:
+        """Test every scene (see the module docs); raises only for an unusable GPU."""
+        t0 = time.perf_counter()
+        info = self.renderer.gpu_info()          # GpuUnavailable stops the run here
+        results: list[SceneResult] = []
+        codes: list[int] = []
+        warnings: list[str] = []
+        for scene in scenes:
+            r, code, warns = self.test_scene(Path(scene))
+            results.append(r)
+            codes.append(code)
+            warnings.extend(f"{w}" for w in warns)
+        return TestRun(results=results, codes=codes, renderer=info.renderer,
+                       gl_version=info.version, slug=renderer_slug(info.renderer),
+                       warnings=warnings, seconds=time.perf_counter() - t0)
+
+    def test_scene(self, scene: Path) -> tuple["SceneResult", int, list[str]]:
+        """One scene: ``(result, exit code contribution, asset warnings)``."""
+        from ggl_cli.golden.report import SceneResult
+        from ggl_cli.pipeline import load_scene
+
+        t0 = time.perf_counter()
+        stem = scene.stem
+        candidates = self.golden_candidates(stem)
+
+        def error(exc: BaseException, code: int) -> tuple[SceneResult, int, list[str]]:
+            msg = exc.format() if isinstance(exc, GglError) else \
+                f"{scene}: internal error: {type(exc).__name__}: {exc}"
+            return (SceneResult(scene=scene, name=stem, status="error", message=msg,
+                                golden_path=_first_existing(candidates) or candidates[0],
+                                duration_s=time.perf_counter() - t0), code, [])
+
+        try:
+            parsed = load_scene(scene)
+            tol = tolerance_for(parsed.scene.test, self.options.threshold, self.options.max_failed)
+            make_current(self.renderer)
+            result = self.renderer.render(parsed)
+        except GpuUnavailable:
+            raise
+        except GglError as exc:
+            return error(exc, exc.exit_code)
+        except Exception as exc:  # noqa: BLE001 - one broken scene must not stop the run
+            return error(exc, 3)
+        warns = [w.format() for w in result.warnings]
+        meta = golden_metadata(self.renderer, scene)
+        r, code = self.judge(scene, result.pixels, meta, tol, candidates)
+        r.duration_s = time.perf_counter() - t0
+        return r, code, warns
+
+    def judge(self, scene: Path, pixels: "np.ndarray", meta: dict[str, str], tol: Tolerance,
+              candidates: list[Path]) -> tuple["SceneResult", int]:
+        """Compare a render with its golden (and update it when asked)."""
+        return judge_image(scene.stem, pixels, meta, tol, candidates,
+                           self.golden_target(scene.stem), update=self.options.update,
+                           scene=scene)
+
+
+def _first_existing(paths: Iterable[Path]) -> Path | None:
+    for p in paths:
+        if p.is_file():
+            return p
+    return None
+
+
+def judge_image(name: str, pixels: "np.ndarray", meta: dict[str, str], tol: Tolerance,
+                candidates: Sequence[Path], target: Path, *, update: bool,
+                scene: Path | None = None) -> tuple["SceneResult", int]:
+    """The verdict on one image against its golden (first existing of ``candidates``).
+
+    Byte-equal fast path: the new image is encoded exactly as a golden would be (same
+    metadata, same encoder); equal bytes pass without decoding the golden. Otherwise the
+    golden's pixels are compared under ``tol``. With ``update``, a missing, unreadable or
+    failing golden is (re)written at ``target``; a passing one is never touched.
+    Returns ``(SceneResult, code)`` with code 0 (pass/updated), 1 (fail/missing) or 2
+    (an unreadable golden without ``update``).
+    """
+    from ggl_cli.golden.compare import compare_images, load_png
+    from ggl_cli.golden.metadata import (encode_png_with_metadata, read_png_metadata,
+                                         renderer_mismatch, atomic_write_bytes)
+    from ggl_cli.golden.report import SceneResult
+
+    scene = Path(scene) if scene is not None else Path(f"{name}.yaml")
+    golden = _first_existing(candidates)
+    new_bytes = encode_png_with_metadata(pixels, meta)
+
+    def write(reason: str, compare: "CompareResult | None" = None,
+              warning: str | None = None) -> tuple[SceneResult, int]:
+        atomic_write_bytes(target, new_bytes)
+        return (SceneResult(scene=scene, name=name, status="updated", compare=compare,
+                            actual=pixels, message=f"{reason}; wrote {target}",
+                            renderer_warning=warning, golden_path=target), 0)
+
+    if golden is None:
+        if update:
+            return write("golden was missing")
+        where = " or ".join(str(c) for c in candidates)
+        return (SceneResult(scene=scene, name=name, status="missing", actual=pixels,
+                            message=f"no golden {where} (run with --update to create it)",
+                            golden_path=target), 1)
+
+    old_bytes = golden.read_bytes()
+    if old_bytes == new_bytes:
+        same = compare_images(pixels, pixels, tol)     # identical: no decoding, no diff
+        return (SceneResult(scene=scene, name=name, status="pass", compare=same,
+                            actual=pixels, expected=pixels,
+                            message=f"identical to {golden} (same bytes)",
+                            golden_path=golden), 0)
+    try:
+        expected = load_png(golden)
+        golden_meta = read_png_metadata(golden)
+    except GglError as exc:
+        if update:
+            return write(f"golden {golden} was unreadable")
+        return (SceneResult(scene=scene, name=name, status="error", actual=pixels,
+                            message=f"{exc.format()} (run with --update to rewrite it)",
+                            golden_path=golden), exc.exit_code)
+    warning = renderer_mismatch(golden_meta, meta)
+    cmp = compare_images(pixels, expected, tol)
+    if cmp.passed:
+        msg = (f"identical pixels to {golden}" if cmp.identical else cmp.reason)
+        return (SceneResult(scene=scene, name=name, status="pass", compare=cmp,
+                            message=msg, renderer_warning=warning, golden_path=golden), 0)
+    if update:
+        return write(f"golden failed ({cmp.reason})", cmp, warning)
+    return (SceneResult(scene=scene, name=name, status="fail", compare=cmp,
+                        renderer_warning=warning, golden_path=golden), 1)
+
+
+def run_golden_tests(inputs: Sequence[str | Path], options: TestOptions,
+                     renderer: "Renderer | None" = None) -> TestRun:
+    """Expand ``inputs`` and test every scene; the Python API behind ``ggl test``."""
+    scenes = expand_scenes(inputs)
+    with GoldenRunner(options, renderer) as runner:
+        return runner.run(scenes)
+
+
+@dataclass
+class Written:
+    """The files a run's reports went to (None: not written)."""
+
+    report: Path | None = None
+    junit: Path | None = None
+    step_summary: Path | None = None
+
+
+def write_outputs(run: TestRun, report_dir: Path | None, junit: Path | None, *,
+                  step_summary: bool = True, compute_flip: bool = True) -> Written:
+    """Write the HTML/JSON report into ``report_dir``, JUnit XML to ``junit`` and append the
+    GitHub step summary (when ``$GITHUB_STEP_SUMMARY`` is set and ``step_summary``)."""
+    from ggl_cli.golden.junit import write_junit
+    from ggl_cli.golden.report import append_github_step_summary, write_report
+
+    out = Written()
+    if report_dir is not None:
+        out.report = write_report(run.results, report_dir, compute_flip=compute_flip)
+    if junit is not None:
+        out.junit = write_junit(run.results, junit)
+    if step_summary:
+        out.step_summary = append_github_step_summary(run.results)
+    return out
+
+
+# -- ggl diff -----------------------------------------------------------------------------
+
+@dataclass(eq=False)
+class DiffOutcome:
+    """``ggl diff``'s comparison of ``actual`` (A) with the reference ``expected`` (B)."""
+
+    compare: "CompareResult"
+    flip_mean: float | None
+    diff_path: Path | None = None
+    mask_path: Path | None = None
+
+    @property
+    def exit_code(self) -> int:
+        return 0 if self.compare.passed else 1
+
+
+def _check_png_output(path: Path, what: str) -> None:
+    if path.suffix.lower() != ".png":
+        raise OptionError(f"{path}: {what} must be a .png file")
+    parent = path.parent if str(path.parent) else Path(".")
+    if not parent.is_dir():
+        raise OptionError(f"{path}: output folder {parent} does not exist")
+    if path.is_dir():
+        raise OptionError(f"{path}: is a directory")
+
+
+def diff_files(a: str | Path, b: str | Path, tol: Tolerance | None = None, *,
+               diff_out: str | Path | None = None, mask_out: str | Path | None = None,
+               flip: bool = True) -> DiffOutcome:
+    """Compare image ``a`` with the reference ``b`` under ``tol``; write the amplified
+    difference to ``diff_out`` and the failing-pixel mask to ``mask_out`` when given.
+
+    Missing or unreadable images raise :class:`~ggl_cli.errors.AssetError` (exit 2), a bad
+    output path :class:`OptionError`; both are checked before anything is written."""
+    from ggl_cli.golden.compare import compare_images, flip_mean, load_png, png_bytes
+    from ggl_cli.golden.metadata import atomic_write_bytes
+
+    for out, what in ((diff_out, "-o/--output"), (mask_out, "--mask")):
+        if out is not None:
+            _check_png_output(Path(out), what)
+    actual = load_png(a)
+    expected = load_png(b)
+    cmp = compare_images(actual, expected, tol)
+    fm = None
+    if flip and not cmp.identical and not cmp.size_mismatch:
+        got = flip_mean(actual, expected)
+        fm = got[0] if got is not None else None
+    elif flip and cmp.identical:
+        fm = 0.0
+    outcome = DiffOutcome(compare=cmp, flip_mean=fm)
+    if diff_out is not None:
+        outcome.diff_path = atomic_write_bytes(diff_out, png_bytes(cmp.diff_image()))
+    if mask_out is not None:
+        outcome.mask_path = atomic_write_bytes(mask_out, png_bytes(cmp.mask_image()))
+    return outcome
+
+
+__all__ = ["DEFAULT_REPORT_DIR", "DiffOutcome", "GoldenRunner", "TestOptions", "TestRun",
+           "Written", "diff_files", "expand_scenes", "golden_metadata", "judge_image",
+           "make_current", "renderer_slug", "run_golden_tests", "tolerance_for", "write_outputs"]
