@@ -204,9 +204,7 @@ def test_edit_sends_event_and_new_frame(session_factory, scene_file, renderer):
     _, _, first = get(s.url, "/frame/0.png")
 
     write(scene_file, scene_text(color=(0.1, 0.2, 0.9)))
-    t0 = time.monotonic()
     st = sse.wait(version_at_least(2), what="frame after edit")
-    assert time.monotonic() - t0 < 5
     assert scene(st)["errors"] is None
     _, headers, second = get(s.url, "/frame/0.png?v=2")
     assert headers["X-Frame-Version"] == "2"

@@ -45,6 +45,7 @@ class AssetLibrary:
     _meshes: dict[str, MeshData] = field(default_factory=dict)
     _images: dict[str, object] = field(default_factory=dict)
     _mesh_warnings: dict[str, list] = field(default_factory=dict)
+    _mesh_deps: dict[str, list] = field(default_factory=dict)
     disk_cache: object | None = None
 
     def mesh_key(self, mesh: str, base_dir: Path) -> str:
@@ -57,6 +58,8 @@ class AssetLibrary:
 
     def mesh(self, key: str) -> MeshData:
         hit = self._meshes.get(key)
+        if hit is not None and any(file_key(Path(d)) != k for d, k in self._mesh_deps.get(key, ())):
+            hit = None                    # an MTL beside it changed: read the materials again
         if hit is not None:
             self.stats.mesh_hits += 1
             for d in self._mesh_warnings.get(key, ()):   # a cached mesh still warns
@@ -77,6 +80,7 @@ class AssetLibrary:
         self.stats.mesh_loads += 1
         self._meshes[key] = data
         self._mesh_warnings[key] = list(self.warnings.items[first:])
+        self._mesh_deps[key] = [(d, file_key(Path(d))) for d in data.dependencies]
         return data
 
     def add_mesh(self, key: str, data: MeshData) -> None:

@@ -52,6 +52,7 @@ class MeshData:
     groups: tuple[MeshGroup, ...] = ()
     materials: dict[str, MtlMaterial] = field(default_factory=dict)
     source: str = ""   # file path or built-in name
+    dependencies: tuple[str, ...] = ()   # other files read (or looked for) to build it: MTLs
     source_positions: int = 0   # position records in the source file (OBJ ``v`` lines); 0 if built in
 
     @property
