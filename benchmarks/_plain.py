@@ -1,4 +1,4 @@
-"""A plain moderngl baseline: the same shader files and target formats as ggl's executor,
+"""A plain moderngl baseline: the same shader files and target formats as ggl's executor
 with every object created once and only the draw, resolve, encode and read in the loop."""
 
 from __future__ import annotations
@@ -13,8 +13,9 @@ class PlainLoop:
         self.ctx = ctx
         self.prog = ctx.program(vertex_shader=shader_source.source("lit.vert", defines),
                                 fragment_shader=shader_source.source("lit.frag", defines))
-        self.enc = ctx.program(vertex_shader=shader_source.source("encode.vert", (("SRGB", "1"),)),
-                               fragment_shader=shader_source.source("encode.frag", (("SRGB", "1"),)))
+        enc_defines = (("SAMPLES", str(samples)), ("SRGB", "1"))
+        self.enc = ctx.program(vertex_shader=shader_source.source("encode.vert", enc_defines),
+                               fragment_shader=shader_source.source("encode.frag", enc_defines))
         data = np.concatenate([mesh.positions, mesh.normals, mesh.uvs], axis=1).astype(np.float32)
         self.vbo = ctx.buffer(data.tobytes())
         self.ibo = ctx.buffer(mesh.indices.astype(np.uint32).tobytes())
@@ -30,11 +31,9 @@ class PlainLoop:
                                     index_buffer=self.ibo, index_element_size=4)
         self.enc_vao = ctx.vertex_array(self.enc, [])
         size = (width, height)
-        self.color = ctx.renderbuffer(size, 4, samples=samples, dtype="f4")
+        self.color = ctx.texture(size, 4, samples=samples, dtype="f4")
         self.depth = ctx.depth_renderbuffer(size, samples=samples)
         self.fbo = ctx.framebuffer([self.color], self.depth)
-        self.resolved = ctx.texture(size, 4, dtype="f4")
-        self.resolve_fbo = ctx.framebuffer([self.resolved])
         self.out = ctx.renderbuffer(size, 4)
         self.out_fbo = ctx.framebuffer([self.out])
         self.size = size
@@ -56,10 +55,9 @@ class PlainLoop:
         ctx.enable_only(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
         self.fbo.clear(0.0, 0.0, 0.0, 1.0, depth=1.0)
         self.vao.render(vertices=self.triangles * 3, instances=self.instances)
-        ctx.copy_framebuffer(self.resolve_fbo, self.fbo)
         self.out_fbo.use()
         ctx.enable_only(moderngl.NOTHING)
-        self.resolved.use(0)
+        self.color.use(0)
         self.enc["u_source"].value = 0
         self.enc_vao.render(moderngl.TRIANGLES, vertices=3)
         data = self.out_fbo.read(components=3, alignment=1)

@@ -1,5 +1,10 @@
-// Output encode pass: linear HDR colour -> 8-bit, with the sRGB curve (SRGB) or plain clamp.
+// Output encode pass: resolves MSAA (the box average of the samples, in linear light), then
+// linear colour -> 8-bit with the sRGB curve (SRGB) or a plain clamp.
+#ifdef SAMPLES
+uniform sampler2DMS u_source;
+#else
 uniform sampler2D u_source;
+#endif
 out vec4 f_color;
 
 vec3 srgb_encode(vec3 c) {
@@ -9,7 +14,15 @@ vec3 srgb_encode(vec3 c) {
 }
 
 void main() {
-    vec3 c = clamp(texelFetch(u_source, ivec2(gl_FragCoord.xy), 0).rgb, 0.0, 1.0);
+    ivec2 p = ivec2(gl_FragCoord.xy);
+#ifdef SAMPLES
+    vec3 sum = vec3(0.0);
+    for (int i = 0; i < SAMPLES; ++i) sum += texelFetch(u_source, p, i).rgb;
+    vec3 c = sum / float(SAMPLES);
+#else
+    vec3 c = texelFetch(u_source, p, 0).rgb;
+#endif
+    c = clamp(c, 0.0, 1.0);
 #ifdef SRGB
     c = srgb_encode(c);
 #endif

@@ -28,14 +28,10 @@ W, H = 48, 36
 @pytest.fixture(autouse=True)
 def _isolated(tmp_path, monkeypatch, renderer):
     """Run in tmp_path (the default report folder is relative) and never touch a real
-    GitHub job summary. In-process ``ggl`` runs create and release their own GL context,
-    which leaves no context current: give the session renderer (tests/conftest.py) its
-    context back afterwards, so later tests in this process draw into the right one."""
+    GitHub job summary."""
     monkeypatch.delenv("GITHUB_STEP_SUMMARY", raising=False)
     monkeypatch.chdir(tmp_path)
     yield
-    from ggl_cli.golden.runner import make_current
-    make_current(renderer)
 
 
 def scene(color=(0.8, 0.3, 0.2), light=(1.0, 1.0, 2.0), test=None, size=(W, H)) -> dict:
@@ -419,12 +415,9 @@ def test_diff_bad_inputs(tmp_path, two_images):
 
 
 def test_session_renderer_still_draws_after_an_in_process_run(renderer, tmp_path):
-    """An in-process ``ggl test`` opens and releases its own GL context; make_current gives
-    an older renderer its context back (what the autouse fixture does after every test)."""
-    from ggl_cli.golden.runner import make_current
+    """An in-process ``ggl test`` opens and releases its own GL context; the session's
+    renderer makes its own context current again when it draws."""
     p = write_scene(tmp_path / "s", "x", scene())
-    make_current(renderer)
     before = renderer.render(p).pixels.copy()
     assert ggl("test", p, "--goldens", tmp_path / "g", "--update", "--no-report").exit_code == 0
-    make_current(renderer)
     assert np.array_equal(renderer.render(p).pixels, before)

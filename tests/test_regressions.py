@@ -98,9 +98,7 @@ def assert_caught(pixels: np.ndarray, golden: np.ndarray, what: str) -> None:
 def render_api(renderer, scene_path: Path, edit=None) -> np.ndarray:
     """Compile the scene, let ``edit`` change the RenderList, execute it."""
     from ggl_cli.compile import compile_frame
-    from ggl_cli.golden.runner import make_current
     from ggl_cli.pipeline import load_scene
-    make_current(renderer)
     parsed = load_scene(scene_path)
     rl = compile_frame(parsed, renderer.library)
     for key in rl.textures:
@@ -258,8 +256,6 @@ def test_two_triangles_dropped_from_an_obj_is_caught(renderer, tmp_path):
         d["objects"][1] = {**d["objects"][1], "mesh": mesh, "rotation": [0, 0, 0]}
         return d
 
-    from ggl_cli.golden.runner import make_current
-    make_current(renderer)
     a = renderer.render(write(tmp_path, "a", with_mesh(str(full)))).pixels
     b = renderer.render(write(tmp_path, "b", with_mesh(str(holed)))).pixels
     again = renderer.render(write(tmp_path, "c", with_mesh(str(full)))).pixels

@@ -73,8 +73,11 @@ class AssetLibrary:
         elif key.startswith("file:"):
             from .registry import load_mesh_file
             path = key_path(key[len("file:"):])
+            if self.use_disk_cache and self.disk_cache is None:
+                from .diskcache import MeshDiskCache
+                self.disk_cache = MeshDiskCache()     # one per library: its stats feed --stats
             data = load_mesh_file(path, self.warnings, use_cache=self.use_disk_cache,
-                                  **({"disk_cache": self.disk_cache} if self.disk_cache is not None else {}))
+                                  disk_cache=self.disk_cache)
         else:
             raise AssetError.at(key, "unknown mesh key")
         self.stats.mesh_loads += 1
@@ -105,5 +108,7 @@ class AssetLibrary:
         """Forget CPU copies no longer referenced (after a scene edit)."""
         for k in [k for k in self._meshes if k not in mesh_keys and not k.startswith("builtin:")]:
             del self._meshes[k]
+            self._mesh_deps.pop(k, None)
+            self._mesh_warnings.pop(k, None)
         for k in [k for k in self._images if k not in image_keys]:
             del self._images[k]

@@ -2,18 +2,16 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import typer
 
-from ..errors import GglError, OptionError
+from ..errors import OptionError
 
 
 def _print_stats(result) -> None:
     s = result.stats
     rl = result.renderlist
-    lib = None
     lines = [
         f"scene      {result.scene.path}",
         f"output     {rl.width}x{rl.height}, {rl.samples} samples, {rl.color_space}",
@@ -23,18 +21,20 @@ def _print_stats(result) -> None:
     for kind in ("programs", "meshes", "textures"):
         lines.append(f"{kind:<10} uploaded {s.uploads.get(kind, 0)}, reused {s.reuses.get(kind, 0)}, "
                      f"released {s.releases.get(kind, 0)}, resident {s.resident.get(kind, 0)}")
-    del lib
     lines.append(f"time       {result.seconds * 1000:.1f} ms")
     for ln in lines:
         typer.echo(ln, err=True)
 
 
 def _disk_stats_line(renderer) -> str | None:
-    cache = getattr(renderer.library, "disk_cache", None)
-    st = getattr(cache, "stats", None)
+    lib = renderer.library
+    if not lib.use_disk_cache:
+        return "disk cache off (--no-cache)"
+    st = getattr(lib.disk_cache, "stats", None)
     if st is None:
-        return None
-    return f"mesh cache hits {getattr(st, 'hits', 0)}, misses {getattr(st, 'misses', 0)}, writes {getattr(st, 'writes', 0)}"
+        return "disk cache unused (no mesh files)"
+    return (f"disk cache hits {st.hits}, misses {st.misses}, writes {st.writes} "
+            f"({lib.disk_cache.root})")
 
 
 def run_render(scenes: list[Path], output: Path | None, out_dir: Path | None, jobs: int, stats: bool,
@@ -80,4 +80,4 @@ def render_one_to(renderer, scene: Path, target: Path, stats: bool) -> list:
     return result.warnings
 
 
-__all__ = ["run_render", "render_one_to", "GglError", "sys"]
+__all__ = ["run_render", "render_one_to"]

@@ -124,7 +124,7 @@ class SceneGoldenChecker:
 
     def __call__(self, scene: Any, name: str | None = None, tolerance=None):
         from ggl_cli.errors import GglError
-        from ggl_cli.golden.runner import golden_metadata, make_current, tolerance_for
+        from ggl_cli.golden.runner import golden_metadata, tolerance_for
         if name is None:
             name = _safe_name(self.test_name if isinstance(scene, dict) else Path(scene).stem)
         parsed = self.parse(scene, name)
@@ -132,7 +132,6 @@ class SceneGoldenChecker:
             tolerance = tolerance_for(parsed.scene.test)
         renderer = self._renderer_fn()
         try:
-            make_current(renderer)
             result = renderer.render(parsed)
         except GglError as exc:
             pytest.fail(f"scene {name} did not render: {exc.format()}", pytrace=False)

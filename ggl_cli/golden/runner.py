@@ -106,17 +106,6 @@ def golden_metadata(renderer: "Renderer", scene: Path) -> dict[str, str]:
             "ggl_version": __version__, "scene": Path(scene).name}
 
 
-def make_current(renderer: "Renderer") -> None:
-    """Make ``renderer``'s GL context the current one (creating it if needed).
-
-    A process may hold several renderers (a test session's and one per in-process ``ggl
-    test`` run); creating or releasing another context leaves this one not current, and
-    drawing then reads garbage or crashes. Called before every render."""
-    ctx = getattr(renderer.executor, "ctx", None)
-    if ctx is not None:
-        ctx.__enter__()     # moderngl: make current (the previous one is only remembered)
-
-
 # -- ggl test -----------------------------------------------------------------------------
 
 @dataclass(frozen=True)
@@ -241,7 +230,6 @@ class GoldenRunner:
         try:
             parsed = load_scene(scene)
             tol = tolerance_for(parsed.scene.test, self.options.threshold, self.options.max_failed)
-            make_current(self.renderer)
             result = self.renderer.render(parsed)
         except GpuUnavailable:
             raise
@@ -427,4 +415,4 @@ def diff_files(a: str | Path, b: str | Path, tol: Tolerance | None = None, *,
 
 __all__ = ["DEFAULT_REPORT_DIR", "DiffOutcome", "GoldenRunner", "TestOptions", "TestRun",
            "Written", "diff_files", "expand_scenes", "golden_metadata", "judge_image",
-           "make_current", "renderer_slug", "run_golden_tests", "tolerance_for", "write_outputs"]
+           "renderer_slug", "run_golden_tests", "tolerance_for", "write_outputs"]

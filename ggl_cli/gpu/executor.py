@@ -2,7 +2,7 @@
 
 The executor owns the context and every GPU object (through :class:`ResourceManager`).
 Per frame it acquires the programs, meshes and textures the list names, draws each pass
-into its target with the state applier, resolves MSAA, encodes linear colour to 8 bits
+into its target with the state applier, resolves MSAA and encodes linear colour to 8 bits in one pass
 (sRGB curve or plain clamp), reads back, then releases what the previous frame used, so
 resources shared by consecutive frames stay resident and the rest are freed.
 """
@@ -68,16 +68,16 @@ class Executor:
         if self._released:
             return
         self._released = True
-        with self.ctx:
-            self._release_all()
+        self.make_current()
+        self._release_all()
         if self._owns_ctx:
             self.ctx.release()
 
     def _release_all(self) -> None:
         self._release_held(self._held)
         self._held = []
-        for cs in list(self._encode):
-            self.resources.programs.release(self._encode.pop(cs)[0])
+        for key in list(self._encode):
+            self.resources.programs.release(self._encode.pop(key)[0])
         self.resources.release()
         if self._target is not None:
             self._target.release()
@@ -111,11 +111,14 @@ class Executor:
         return self._target
 
     def execute(self, rl: RenderList) -> Frame:
-        """Draw ``rl`` and read it back. Makes this executor's context current for the duration,
-        so several executors (renderers) can live in one process."""
+        """Draw ``rl`` and read it back. Makes this executor's context current first (and
+        leaves it current), so several executors (renderers) can live in one process."""
         self._check_limits(rl)
-        with self.ctx:
-            return self._execute(rl)
+        self.make_current()
+        return self._execute(rl)
+
+    def make_current(self) -> None:
+        self.ctx.__enter__()      # moderngl/glcontext: eglMakeCurrent on this context
 
     def _execute(self, rl: RenderList) -> Frame:
         before = {k: (c.counters.uploads, c.counters.reuses) for k, c in self.resources.caches().items()}
@@ -126,7 +129,6 @@ class Executor:
         try:
             for p in rl.passes:
                 self._draw_pass(p, target, held, stats)
-            target.resolve(self.ctx)
             pixels = self._encode_and_read(target, rl.color_space)
         except Exception:
             self._release_held(held)
@@ -205,15 +207,16 @@ class Executor:
 
     def _encode_and_read(self, target: MainTarget, color_space: str) -> np.ndarray:
         ctx = self.ctx
-        key = ProgramKey("encode", (("SRGB", "1"),) if color_space == "srgb" else ())
-        if color_space not in self._encode:
-            self._encode[color_space] = (key, self.resources.programs.acquire(key))
-        program = self._encode[color_space][1]
+        defines = target.encode_defines() + ((("SRGB", "1"),) if color_space == "srgb" else ())
+        key = ProgramKey("encode", defines)
+        if key not in self._encode:
+            self._encode[key] = (key, self.resources.programs.acquire(key))
+        program = self._encode[key][1]
         self.state.bind(target.output_fbo)
         import moderngl
         ctx.enable_only(moderngl.NOTHING)
         self.state.reset()
-        target.resolved.use(0)
+        target.color.use(0)
         _set(program, "u_source", 0)
         vao = ctx.vertex_array(program, [])
         try:

@@ -87,11 +87,13 @@ class TextureManager:
         def create():
             import moderngl
             img = image_fn()
+            from .mipmaps import upload_mipmaps
             pixels = np.ascontiguousarray(img.pixels[::-1])   # row 0 = bottom for GL
-            tex = self.ctx.texture((img.width, img.height), 4, pixels.tobytes(),
-                                   internal_format=GL_SRGB8_ALPHA8 if ref.srgb else GL_RGBA8)
+            fmt = GL_SRGB8_ALPHA8 if ref.srgb else GL_RGBA8
+            tex = self.ctx.texture((img.width, img.height), 4, pixels.tobytes(), internal_format=fmt)
             if ref.mipmaps:
-                tex.build_mipmaps()
+                if not upload_mipmaps(tex, pixels, fmt, ref.srgb):
+                    tex.build_mipmaps()
                 tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
                 if self.anisotropy > 1.0:
                     tex.anisotropy = self.anisotropy
