@@ -414,7 +414,8 @@ def test_atomic_write_keeps_old_file_and_leaves_no_temp(tmp_path, monkeypatch):
     def failing_replace(src, dst):
         raise OSError("disk full")
 
-    monkeypatch.setattr(metadata_mod.os, "replace", failing_replace)
+    import ggl_cli.writers.atomic as atomic_mod
+    monkeypatch.setattr(atomic_mod.os, "replace", failing_replace)
     with pytest.raises(OSError, match="disk full"):
         write_png_with_metadata(target, base_image(seed=9), META)
     monkeypatch.undo()

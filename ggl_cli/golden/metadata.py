@@ -14,8 +14,6 @@ control when their pixels or provenance change.
 from __future__ import annotations
 
 import io
-import os
-import tempfile
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -31,31 +29,10 @@ PNG_COMPRESS_LEVEL = 6
 
 
 def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
-    """Write ``data`` to ``path`` atomically (temp file in the same folder, then rename).
-
-    Creates missing parent folders. The temp file is removed if anything fails, so
-    either the old file or the complete new one is there. The file gets the usual
-    permissions for new files (``0o666`` less the umask), not the temp file's ``0o600``.
-    """
-    target = Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, target)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
-    return target
+    """Write ``data`` to ``path`` atomically, creating missing parent folders
+    (:func:`ggl_cli.writers.atomic.write_bytes_atomic`)."""
+    from ggl_cli.writers.atomic import write_bytes_atomic
+    return write_bytes_atomic(path, data, make_parents=True)
 
 
 def atomic_write_text(path: str | Path, text: str) -> Path:

@@ -1,33 +1,34 @@
-"""Atomic file writes: write to a temp file beside the target, fsync, rename over it."""
+"""Atomic file writes for every file ggl produces (images, goldens, reports, JUnit XML):
+a temp file in the target folder, fsync, then ``os.replace``. A killed run leaves either the
+old file or the complete new one, never a partial file, and no temp file on failure."""
 
 from __future__ import annotations
 
 import os
 import tempfile
-from contextlib import contextmanager
 from pathlib import Path
 
 
-@contextmanager
-def atomic_path(target: str | Path):
-    """Yield a temporary path next to ``target``; on success it replaces ``target``."""
-    target = Path(target)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
-    os.close(fd)
+def write_bytes_atomic(path: str | Path, data: bytes, make_parents: bool = False) -> Path:
+    """Write ``data`` to ``path`` atomically. The file gets the usual permissions for new
+    files (``0o666`` less the umask), not the temp file's ``0o600``."""
+    target = Path(path)
+    if make_parents:
+        target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
     try:
-        yield Path(tmp)
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, target)
     except BaseException:
         try:
             os.unlink(tmp)
-        except OSError:
+        except FileNotFoundError:
             pass
         raise
-
-
-def write_bytes_atomic(target: str | Path, data: bytes) -> None:
-    with atomic_path(target) as tmp:
-        with open(tmp, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
+    return target
