@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from .assets.library import AssetLibrary, key_path
-from .errors import Diagnostic, Warnings
+from .errors import Diagnostic, OptionError, SceneError, Warnings
 from .renderlist import RenderList
 from .schema.validate import ParsedScene, parse_scene_file
 
@@ -57,6 +57,43 @@ def asset_files(parsed: ParsedScene, library: AssetLibrary, rl: RenderList | Non
         if mat.texture:
             files.add(parsed.resolve(mat.texture).resolve())
     return sorted(files)
+
+
+DEFAULT_MAX_TARGET_MB = 4096
+
+
+def target_bytes(width: int, height: int, samples: int) -> int:
+    """GPU memory of the render targets: RGBA32F colour + 32-bit depth per sample, RGBA8 output."""
+    return width * height * (samples * (16 + 4) + 4)
+
+
+def check_output_limits(parsed: ParsedScene, info) -> None:
+    """Output size and samples against this GL implementation (and a memory budget), as
+    scene errors pointing at the ``output`` keys."""
+    import os
+    out = parsed.scene.output
+    file = str(parsed.path)
+    diags = []
+
+    def at(key: str, message: str) -> None:
+        line, col = parsed.marks.find(("output", key))
+        diags.append(Diagnostic(file, line, col, f"output.{key}", message))
+
+    limit = info.max_texture_size
+    for key, value in (("width", out.width), ("height", out.height)):
+        if limit and value > limit:
+            at(key, f"{value} exceeds this GL implementation's limit of {limit} pixels ({info.renderer})")
+    if out.samples > max(1, info.max_samples):
+        at("samples", f"{out.samples} exceeds this GL implementation's maximum of {info.max_samples} "
+                      f"samples ({info.renderer})")
+    budget_mb = int(os.environ.get("GGL_MAX_TARGET_MB", DEFAULT_MAX_TARGET_MB))
+    need = target_bytes(out.width, out.height, out.samples)
+    if not diags and need > budget_mb * 2 ** 20:
+        at("width", f"{out.width}x{out.height} with {out.samples} samples needs {need / 2 ** 30:.1f} GiB of "
+                    f"render targets, over the {budget_mb / 1024:g} GiB budget: lower the size or samples, "
+                    f"or raise GGL_MAX_TARGET_MB")
+    if diags:
+        raise SceneError(diags)
 
 
 def load_scene(path: str | Path) -> ParsedScene:
@@ -104,7 +141,13 @@ class Renderer:
         rl = compile_scene(parsed, self.library, frame=frame)
         for key in rl.textures:           # decode images before touching the GPU (errors first)
             self.library.image(key)
-        out = self.executor.execute(rl)
+        check_output_limits(parsed, self.executor.info)
+        try:
+            out = self.executor.execute(rl)
+        except OptionError as exc:        # the GL refused the target: point at output.*
+            line, col = parsed.marks.find(("output", "width"))
+            raise SceneError(Diagnostic(str(parsed.path), line, col, "output",
+                                        exc.diagnostics[0].message)) from None
         files = asset_files(parsed, self.library, rl)
         self.library.retain_only(set(rl.meshes), set(rl.textures))
         return RenderResult(pixels=out.pixels, renderlist=rl, stats=out.stats,

@@ -36,6 +36,9 @@ CASES = {
     "zero_width": (GOOD.replace("width: 32", "width: 0"), 2, "greater than or equal to 1"),
     "negative_height": (GOOD.replace("height: 24", "height: -5"), 2, "greater than or equal to 1"),
     "absurd_resolution": (GOOD.replace("width: 32", "width: 100000"), 2, "less than or equal to 16384"),
+    "samples_over_gl_limit": (GOOD.replace("samples: 1", "samples: 16"), 2, "exceeds this GL implementation's maximum"),
+    "target_memory_budget": (GOOD.replace("width: 32, height: 24", "width: 16384, height: 16384"), 2,
+                             "GiB of render targets"),
     "unknown_light_type": (GOOD.replace("type: directional", "type: directonal"), 5, "did you mean 'directional'"),
     "too_many_lights": (many_lights, 3, "too many lights"),
     "unknown_material": (GOOD.replace("{mesh: cube}", "{mesh: cube, material: gold}"), 7, "unknown material 'gold'"),
@@ -128,3 +131,13 @@ def test_no_gl_exits_3(tmp_path):
     assert "no usable OpenGL" in proc.stderr and "apt-get install" in proc.stderr
     assert "Traceback" not in proc.stderr
     assert not (tmp_path / "o.png").exists()
+
+
+def test_watch_without_gl_exits_3(tmp_path):
+    scene = tmp_path / "ok.yaml"
+    scene.write_text(GOOD)
+    env = dict(os.environ, GGL_GL_BACKEND="nonexistent-backend")
+    proc = subprocess.run([sys.executable, "-m", "ggl_cli.cli.main", "watch", str(scene)], capture_output=True,
+                          text=True, env=env, timeout=60)
+    assert proc.returncode == 3, proc.stderr
+    assert "no usable OpenGL" in proc.stderr and "Traceback" not in proc.stderr

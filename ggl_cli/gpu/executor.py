@@ -13,14 +13,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import OptionError, RenderFailure
-from ..renderlist import DrawItem, Pass, ProgramKey, RenderList
+from ..errors import OptionError
+from ..renderlist import DrawItem, Pass, ProgramKey, RenderList, RenderState
 from .context import create_context, gpu_info
 from .resources import ResourceManager
 from .state import StateApplier
 from .targets import MainTarget
 
 _LIGHT_KIND = {"directional": 1, "point": 2, "spot": 3}
+FULLSCREEN_STATE = RenderState(depth_test=False, depth_write=False, cull_back=False)
 
 
 @dataclass
@@ -106,8 +107,9 @@ class Executor:
                 self._target = MainTarget.create(self.ctx, rl.width, rl.height, rl.samples)
             except Exception as exc:
                 self._target = None
-                raise RenderFailure(f"cannot create a {rl.width}x{rl.height} render target "
-                                    f"with {rl.samples} samples: {exc}") from None
+                raise OptionError(f"this GL implementation cannot create a {rl.width}x{rl.height} "
+                                  f"render target with {rl.samples} sample(s) ({exc}): lower the size "
+                                  f"or samples") from None
         return self._target
 
     def execute(self, rl: RenderList) -> Frame:
@@ -212,10 +214,9 @@ class Executor:
         if key not in self._encode:
             self._encode[key] = (key, self.resources.programs.acquire(key))
         program = self._encode[key][1]
-        self.state.bind(target.output_fbo)
         import moderngl
-        ctx.enable_only(moderngl.NOTHING)
-        self.state.reset()
+        self.state.bind(target.output_fbo)
+        self.state.apply(FULLSCREEN_STATE)
         target.color.use(0)
         _set(program, "u_source", 0)
         vao = ctx.vertex_array(program, [])

@@ -45,7 +45,7 @@ def _mark(node: yaml.Node) -> tuple[int, int]:
 
 
 class _Builder:
-    def __init__(self, file: str, loader: yaml.SafeLoader):
+    def __init__(self, file: str, loader):
         self.file = file
         self.loader = loader
         self.marks = Marks()
@@ -105,8 +105,11 @@ def load_yaml_with_marks(path: str | Path) -> tuple[Any, Marks, str]:
     return load_yaml_text(text, file) + (text,)
 
 
+_Loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)   # libyaml when available: ~10x faster
+
+
 def load_yaml_text(text: str, file: str = "<string>") -> tuple[Any, Marks]:
-    loader = yaml.SafeLoader(text)
+    loader = _Loader(text)
     try:
         node = loader.get_single_node()
         if node is None:

@@ -129,6 +129,13 @@ def cli_entry(target: Path, port: int = 0, host: str = "127.0.0.1", open_browser
             return err(win.NO_BACKEND)
     if not 0 <= port <= 65535:
         return err(f"ggl watch: --port {port}: must be 0..65535")
+    from ..errors import GpuUnavailable
+    from ..gpu.context import create_context
+    try:                                  # no OpenGL at all: say so now (exit 3), not per save
+        create_context().release()
+    except GpuUnavailable as exc:
+        print(exc.format(), file=sys.stderr, flush=True)
+        return exc.exit_code
     try:
         session = WatchSession(target, host=host, port=port or None, strict=strict,
                                use_cache=use_cache, debounce_ms=debounce_ms, log=_echo)
