@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Install ggl into ./.venv, with the system libraries it needs.
 #   ./install.sh          the renderer (Mesa EGL/OpenGL libraries + the Python package)
-#   ./install.sh --test   also the test extras and Debian's Chromium for the browser tests
+#   ./install.sh --test   also the test extras, Debian's Chromium (browser tests) and Xvfb (window test)
 set -euo pipefail
 cd "$(dirname "$0")"
 
@@ -39,8 +39,13 @@ if [[ -n "$(missing_libs)" ]]; then
   apt_install "${MESA_PKGS[@]}"
 fi
 
-if [[ $want_test -eq 1 ]] && ! command -v chromium >/dev/null; then
-  apt_install chromium
+if [[ $want_test -eq 1 ]]; then
+  test_pkgs=()
+  command -v chromium >/dev/null || test_pkgs+=(chromium)     # browser tests (Playwright)
+  command -v Xvfb >/dev/null || test_pkgs+=(xvfb)             # ggl watch --window on a virtual display
+  if [[ ${#test_pkgs[@]} -gt 0 ]]; then
+    apt_install "${test_pkgs[@]}"
+  fi
 fi
 
 PY=${PYTHON:-python3}

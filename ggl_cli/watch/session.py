@@ -113,6 +113,25 @@ def _sigterm_as_interrupt() -> None:
         signal.signal(signal.SIGTERM, raise_interrupt)
 
 
+def _probe_gl():
+    """Create and drop a headless context in a throwaway thread (an EGL context made current
+    in the main thread would stop a --window GLX context from becoming current there).
+    Returns the GpuUnavailable error, or None when OpenGL works."""
+    from ..errors import GpuUnavailable
+    from ..gpu.context import create_context
+    found: list = []
+
+    def probe() -> None:
+        try:
+            create_context().release()
+        except GpuUnavailable as exc:
+            found.append(exc)
+    t = threading.Thread(target=probe, name="ggl-gl-probe")
+    t.start()
+    t.join()
+    return found[0] if found else None
+
+
 def cli_entry(target: Path, port: int = 0, host: str = "127.0.0.1", open_browser: bool = False,
               window: bool = False, strict: bool = False, use_cache: bool = True,
               debounce_ms: int = 50) -> int:
@@ -129,13 +148,10 @@ def cli_entry(target: Path, port: int = 0, host: str = "127.0.0.1", open_browser
             return err(win.NO_BACKEND)
     if not 0 <= port <= 65535:
         return err(f"ggl watch: --port {port}: must be 0..65535")
-    from ..errors import GpuUnavailable
-    from ..gpu.context import create_context
-    try:                                  # no OpenGL at all: say so now (exit 3), not per save
-        create_context().release()
-    except GpuUnavailable as exc:
-        print(exc.format(), file=sys.stderr, flush=True)
-        return exc.exit_code
+    problem = _probe_gl()                 # no OpenGL at all: say so now (exit 3), not per save
+    if problem is not None:
+        print(problem.format(), file=sys.stderr, flush=True)
+        return problem.exit_code
     try:
         session = WatchSession(target, host=host, port=port or None, strict=strict,
                                use_cache=use_cache, debounce_ms=debounce_ms, log=_echo)
