@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import operator
+from itertools import chain
 from dataclasses import dataclass
 
 import numpy as np
@@ -133,13 +134,14 @@ def _world_matrices(rows: _Rows) -> np.ndarray:
     n = len(rows.objs)
     if n == 0:
         return np.zeros((0, 4, 4))
-    pos = np.array([o.position for o in rows.objs], np.float64)
-    rot = np.radians(np.array([o.rotation for o in rows.objs], np.float64))
-    scl = np.array([o.scale for o in rows.objs], dtype=object)
-    if all(isinstance(v, (int, float)) for v in scl):
-        scl = np.repeat(scl.astype(np.float64)[:, None], 3, axis=1)
-    else:
-        scl = np.array([(v,) * 3 if isinstance(v, (int, float)) else v for v in scl], np.float64)
+    objs = rows.objs
+    pos = np.fromiter(chain.from_iterable(o.position for o in objs), np.float64, 3 * n).reshape(n, 3)
+    rot = np.radians(np.fromiter(chain.from_iterable(o.rotation for o in objs), np.float64, 3 * n).reshape(n, 3))
+    scales = [o.scale for o in objs]
+    try:                                   # all uniform: one number each
+        scl = np.repeat(np.fromiter(scales, np.float64, n)[:, None], 3, axis=1)
+    except (TypeError, ValueError):        # some [x, y, z]
+        scl = np.array([(v,) * 3 if isinstance(v, (int, float)) else v for v in scales], np.float64)
     cx, sx = np.cos(rot[:, 0]), np.sin(rot[:, 0])
     cy, sy = np.cos(rot[:, 1]), np.sin(rot[:, 1])
     cz, sz = np.cos(rot[:, 2]), np.sin(rot[:, 2])
@@ -229,21 +231,21 @@ def compile_frame(parsed: ParsedScene, library: AssetLibrary, frame: int = 0) ->
     rows = _Rows.of(scene.objects)
     world = _world_matrices(rows)
     names = list(rows.names)
-    kind_lists: list[list[tuple]] = []           # per distinct (mesh, material, shading)
+    # objects drawn the same way share a "kind": (mesh, material, shading) decides it
+    keys = list(map(operator.attrgetter("mesh", "material", "shading"), rows.objs))
+    representative = dict(zip(keys, rows.objs))
+    kind_lists: list[list[tuple]] = []
     kind_spheres: list[tuple] = []
     kind_cache: dict[tuple, int] = {}
-    ids: list[int] = []
-    for obj in rows.objs:
-        ck = (obj.mesh, obj.material, obj.shading)
-        kid = kind_cache.get(ck)
-        if kid is None:
-            key = library.mesh_key(obj.mesh, parsed.base_dir)
-            data = library.mesh(key)
-            centre, radius = data.bounding_sphere()
-            kid = kind_cache[ck] = len(kind_lists)
-            kind_lists.append(_draw_kinds(obj, key, data, materials))
-            kind_spheres.append((*centre, radius))
-        ids.append(kid)
+    for ck in dict.fromkeys(keys):
+        obj = representative[ck]
+        key = library.mesh_key(obj.mesh, parsed.base_dir)
+        data = library.mesh(key)
+        centre, radius = data.bounding_sphere()
+        kind_cache[ck] = len(kind_lists)
+        kind_lists.append(_draw_kinds(obj, key, data, materials))
+        kind_spheres.append((*centre, radius))
+    ids = list(map(kind_cache.__getitem__, keys))
     kind_ids = np.zeros(len(rows.objs) + 1, np.int64)     # + 1 for the ground
     kind_ids[: len(ids)] = ids
     spheres = np.asarray(kind_spheres, np.float64).reshape(-1, 4)[kind_ids[: len(ids)]]
