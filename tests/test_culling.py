@@ -93,3 +93,14 @@ def test_opaque_sorted_by_program_then_near_to_far(tmp_path):
     lit = [n for n in names if n != "unlit"]
     assert lit == ["near", "far"]                      # same program and material: near to far
     assert names.index("unlit") in (0, len(names) - 1)   # programs are not interleaved
+
+
+def test_rotation_order_is_x_then_y_then_z(tmp_path):
+    """R = Rz Ry Rx: with rotation [90, 90, 0], +Y goes to +Z (about X), then to +X (about Y)."""
+    _, rl = compile_dict(tmp_path, scene([{"name": "r", "mesh": "cube", "rotation": [90, 90, 0]}]))
+    m = rl.passes[0].items[0].transforms[0].astype(np.float64)
+    assert np.allclose(m[:3, :3] @ [0, 1, 0], [1, 0, 0], atol=1e-6)
+    _, rl = compile_dict(tmp_path, scene([{"name": "r", "mesh": "cube", "rotation": [0, 90, 90]}]), "b.yaml")
+    m = rl.passes[0].items[0].transforms[0].astype(np.float64)
+    # +X: about Y (90) -> -Z, about Z (90) stays -Z
+    assert np.allclose(m[:3, :3] @ [1, 0, 0], [0, 0, -1], atol=1e-6)

@@ -141,3 +141,18 @@ def test_watch_without_gl_exits_3(tmp_path):
                           text=True, env=env, timeout=60)
     assert proc.returncode == 3, proc.stderr
     assert "no usable OpenGL" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_check_needs_no_gpu(tmp_path):
+    scene = tmp_path / "ok.yaml"
+    scene.write_text(GOOD)
+    env = dict(os.environ, GGL_GL_BACKEND="nonexistent-backend")
+    code = ("import sys, runpy; sys.argv = ['ggl', 'check', sys.argv[1]]; "
+            "import ggl_cli.cli.main as m\n"
+            "try:\n    m.main()\nexcept SystemExit as e:\n    code = e.code\n"
+            "print('moderngl' in sys.modules); sys.exit(code)")
+    proc = subprocess.run([sys.executable, "-c", code, str(scene)], capture_output=True, text=True, env=env,
+                          timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip().splitlines()[-1] == "False"      # never imported moderngl
+    assert "ok" in proc.stderr + proc.stdout
