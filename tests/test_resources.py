@@ -75,3 +75,36 @@ def test_several_renderers_in_one_process(tmp_path):
         c.render(scene)
     assert a.render(scene).pixels.tobytes() == first.tobytes()
     a.release()
+
+
+def test_edited_assets_reload_alone(tmp_path):
+    """A warm renderer (as in ggl watch) reloads exactly what changed on disk: an edited MTL
+    changes the colour without re-uploading the mesh; an edited texture is uploaded again."""
+    import os
+    import numpy as np
+    from PIL import Image
+    (tmp_path / "m.obj").write_text("mtllib m.mtl\nv -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\n"
+                                    "vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nusemtl red\nf 1/1 2/2 3/3 4/4\n")
+    (tmp_path / "m.mtl").write_text("newmtl red\nKd 1 0 0\n")
+    Image.new("RGB", (4, 4), (255, 255, 255)).save(tmp_path / "t.png")
+    scene = write(tmp_path, "s.yaml", [{"mesh": "m.obj"}, {"mesh": "quad", "material": "tex", "position": [2.2, 0, 0]}],
+                  {"tex": {"diffuse": [1, 1, 1], "texture": "t.png"}})
+    with Renderer(use_cache=False) as r:
+        first = r.render(scene)
+        assert first.stats.uploads["meshes"] == 2 and first.stats.uploads["textures"] == 1
+        assert str((tmp_path / "m.mtl").resolve()) in {str(p) for p in first.asset_files}
+        px = first.pixels[12, 16]
+        assert px[0] > 0 and px[1] == 0                      # red quad in the middle
+        (tmp_path / "m.mtl").write_text("newmtl red\nKd 0 1 0\n")
+        st = os.stat(tmp_path / "m.mtl")
+        os.utime(tmp_path / "m.mtl", ns=(st.st_atime_ns, st.st_mtime_ns + 1_000_000))
+        second = r.render(scene)
+        assert second.pixels[12, 16][1] > 0 and second.pixels[12, 16][0] == 0   # now green
+        assert second.stats.uploads == {"programs": 0, "meshes": 0, "textures": 0}
+        Image.new("RGB", (4, 4), (0, 0, 255)).save(tmp_path / "t.png")
+        st = os.stat(tmp_path / "t.png")
+        os.utime(tmp_path / "t.png", ns=(st.st_atime_ns, st.st_mtime_ns + 1_000_000))
+        third = r.render(scene)
+        assert third.stats.uploads["textures"] == 1 and third.stats.releases["textures"] == 1
+        assert third.stats.uploads["meshes"] == 0
+        assert not np.array_equal(third.pixels, second.pixels)
