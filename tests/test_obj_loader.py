@@ -580,7 +580,8 @@ def test_binary_data_is_rejected(tmp_path):
 
 
 def test_absurd_polygon_is_refused(tmp_path, monkeypatch):
-    monkeypatch.setattr(objmod, "MAX_FACE_CORNERS", 8)
+    from ggl_cli.assets.obj import faces
+    monkeypatch.setattr(faces, "MAX_FACE_CORNERS", 8)
     ring = "".join(f"v {np.cos(a):.17g} {np.sin(a):.17g} 0\n" for a in np.linspace(0, 6, 10))
     assert_error(write(tmp_path, "big.obj", ring + "f " + " ".join(map(str, range(1, 11)))),
                  11, "at most 8")
