@@ -19,7 +19,7 @@ GOLDENS = HERE / "goldens" / "assets"
 @pytest.mark.parametrize("scene", SCENES, ids=lambda p: p.stem)
 def test_real_asset_render_matches_golden(scene, renderer, request):
     shared_assets()
-    from ggl_cli.golden.metadata import write_png_with_metadata
+    from ggl_cli.golden.metadata import encode_png_with_metadata, write_png_with_metadata
     from ggl_cli.pipeline import output_metadata
     result = renderer.render(scene)
     assert not result.warnings, [w.format() for w in result.warnings]
@@ -29,5 +29,7 @@ def test_real_asset_render_matches_golden(scene, renderer, request):
         write_png_with_metadata(golden, result.pixels, output_metadata(renderer, scene))
         pytest.skip(f"golden written: {golden}")
     assert golden.exists(), f"no golden for {scene.name}: run pytest --update-goldens"
+    if encode_png_with_metadata(result.pixels, output_metadata(renderer, scene)) == golden.read_bytes():
+        return                                            # equal bytes: pass at once
     cmp = compare_images(result.pixels, load_png(golden)[..., :3], Tolerance())
     assert cmp.passed, f"{scene.name}: {cmp.failed_pixels} pixels differ (max {cmp.max_channel_diff})"

@@ -23,7 +23,7 @@ FAILURES = Path(__file__).resolve().parent / "_failures"
 
 @pytest.mark.parametrize("scene", SCENES, ids=lambda p: p.stem)
 def test_scene_matches_golden(scene, renderer, request):
-    from ggl_cli.golden.metadata import write_png_with_metadata
+    from ggl_cli.golden.metadata import encode_png_with_metadata, write_png_with_metadata
     from ggl_cli.pipeline import output_metadata
     result = renderer.render(scene)
     golden = GOLDENS / f"{scene.stem}.png"
@@ -32,6 +32,8 @@ def test_scene_matches_golden(scene, renderer, request):
         write_png_with_metadata(golden, result.pixels, output_metadata(renderer, scene))
         pytest.skip(f"golden written: {golden}")
     assert golden.exists(), f"no golden for {scene.name}: run pytest --update-goldens"
+    if encode_png_with_metadata(result.pixels, output_metadata(renderer, scene)) == golden.read_bytes():
+        return                                            # equal bytes: pass at once
     expected = load_png(golden)[..., :3]
     cmp = compare_images(result.pixels, expected, Tolerance())
     if not cmp.passed:

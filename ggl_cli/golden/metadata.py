@@ -13,7 +13,6 @@ control when their pixels or provenance change.
 
 from __future__ import annotations
 
-import io
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -22,10 +21,7 @@ import numpy as np
 from ggl_cli.errors import AssetError
 from ggl_cli.golden.compare import as_image
 
-#: Metadata keys of a golden, in the order they are written.
-GOLDEN_KEYS: tuple[str, ...] = ("renderer", "gl_version", "ggl_version", "scene")
-#: zlib level used for every golden PNG; changing it changes every golden's bytes.
-PNG_COMPRESS_LEVEL = 6
+from ggl_cli.writers.image import PNG_COMPRESS_LEVEL, PNG_TEXT_ORDER as GOLDEN_KEYS  # noqa: F401 (re-exported)
 
 
 def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
@@ -40,21 +36,6 @@ def atomic_write_text(path: str | Path, text: str) -> Path:
     return atomic_write_bytes(path, text.encode("utf-8"))
 
 
-def _ordered_items(meta: Mapping[str, object]) -> list[tuple[str, str]]:
-    items: list[tuple[str, str]] = []
-    for key in list(GOLDEN_KEYS) + sorted(k for k in meta if k not in GOLDEN_KEYS):
-        if key not in meta or meta[key] is None:
-            continue
-        if not isinstance(key, str) or not 1 <= len(key) <= 79:
-            raise ValueError(f"PNG text key must be 1..79 characters, got {key!r}")
-        try:
-            key.encode("latin-1")
-        except UnicodeEncodeError:
-            raise ValueError(f"PNG text key must be latin-1, got {key!r}") from None
-        items.append((key, str(meta[key])))
-    return items
-
-
 def encode_png_with_metadata(image: np.ndarray, meta: Mapping[str, object]) -> bytes:
     """PNG bytes of ``image`` with ``meta`` as text chunks; deterministic.
 
@@ -62,17 +43,8 @@ def encode_png_with_metadata(image: np.ndarray, meta: Mapping[str, object]) -> b
     values are skipped and others converted with ``str``. Latin-1 values are stored as
     tEXt, other text as iTXt (UTF-8).
     """
-    from PIL import Image
-    from PIL.PngImagePlugin import PngInfo
-
-    a = as_image(image)
-    info = PngInfo()
-    for key, value in _ordered_items(meta):
-        info.add_text(key, value)
-    buf = io.BytesIO()
-    Image.fromarray(a, "RGBA" if a.shape[2] == 4 else "RGB").save(
-        buf, format="PNG", pnginfo=info, compress_level=PNG_COMPRESS_LEVEL, optimize=False)
-    return buf.getvalue()
+    from ggl_cli.writers.image import encode_png
+    return encode_png(as_image(image), dict(meta))
 
 
 def write_png_with_metadata(path: str | Path, image: np.ndarray,

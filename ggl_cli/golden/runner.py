@@ -99,11 +99,10 @@ def tolerance_for(settings: object | None, threshold: int | None = None,
 
 
 def golden_metadata(renderer: "Renderer", scene: Path) -> dict[str, str]:
-    """What a golden records: ``renderer``, ``gl_version``, ``ggl_version``, ``scene``."""
-    from ggl_cli import __version__
-    info = renderer.gpu_info()
-    return {"renderer": info.renderer, "gl_version": info.version,
-            "ggl_version": __version__, "scene": Path(scene).name}
+    """What a golden records: ``renderer``, ``gl_version``, ``ggl_version``, ``scene`` (the
+    same text chunks every image ggl writes carries: :func:`ggl_cli.pipeline.output_metadata`)."""
+    from ggl_cli.pipeline import output_metadata
+    return output_metadata(renderer, Path(scene))
 
 
 # -- ggl test -----------------------------------------------------------------------------

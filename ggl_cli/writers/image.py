@@ -13,15 +13,38 @@ from .atomic import write_bytes_atomic
 STILL_EXTENSIONS = (".png", ".jpg", ".jpeg")
 
 
-def encode_png(pixels: np.ndarray, metadata: dict[str, str] | None = None) -> bytes:
+#: Text chunks written first, in this order (then any others, sorted): what an image records.
+PNG_TEXT_ORDER = ("renderer", "gl_version", "ggl_version", "scene")
+PNG_COMPRESS_LEVEL = 6      # fixed: changing it changes the bytes of every golden
+
+
+def png_text_items(meta: dict[str, object] | None) -> list[tuple[str, str]]:
+    meta = meta or {}
+    items: list[tuple[str, str]] = []
+    for key in list(PNG_TEXT_ORDER) + sorted(k for k in meta if k not in PNG_TEXT_ORDER):
+        if key not in meta or meta[key] is None:
+            continue
+        if not isinstance(key, str) or not 1 <= len(key) <= 79:
+            raise ValueError(f"PNG text key must be 1..79 characters, got {key!r}")
+        try:
+            key.encode("latin-1")
+        except UnicodeEncodeError:
+            raise ValueError(f"PNG text key must be latin-1, got {key!r}") from None
+        items.append((key, str(meta[key])))
+    return items
+
+
+def encode_png(pixels: np.ndarray, metadata: dict[str, object] | None = None) -> bytes:
+    """Deterministic PNG bytes (no timestamps, fixed chunk order and zlib level) of a uint8
+    (H, W, 3|4) image, with ``metadata`` as text chunks."""
     from PIL import Image, PngImagePlugin
-    info = None
-    if metadata:
-        info = PngImagePlugin.PngInfo()
-        for k in sorted(metadata):
-            info.add_text(k, str(metadata[k]))
+    a = np.ascontiguousarray(pixels)
+    info = PngImagePlugin.PngInfo()
+    for k, v in png_text_items(metadata):
+        info.add_text(k, v)
     buf = io.BytesIO()
-    Image.fromarray(np.ascontiguousarray(pixels)).save(buf, format="PNG", pnginfo=info, compress_level=6)
+    Image.fromarray(a, "RGBA" if a.ndim == 3 and a.shape[2] == 4 else "RGB").save(
+        buf, format="PNG", pnginfo=info, compress_level=PNG_COMPRESS_LEVEL, optimize=False)
     return buf.getvalue()
 
 
