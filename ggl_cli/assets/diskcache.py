@@ -28,7 +28,6 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import tempfile
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -36,6 +35,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..errors import Warnings
+from ..writers.atomic import atomic_file, write_bytes_atomic
 from .meshdata import MeshData, MeshGroup
 
 if TYPE_CHECKING:
@@ -218,40 +218,16 @@ class MeshDiskCache:
         }
         if mesh.colors is not None:
             arrays["colors"] = np.ascontiguousarray(mesh.colors, np.float32)
-        final = self.entry_path(key)
-        tmp = None
         try:
-            final.parent.mkdir(parents=True, exist_ok=True)
-            fd, tmp = tempfile.mkstemp(prefix=f".{key[:16]}.", suffix=".tmp", dir=final.parent)
-            with os.fdopen(fd, "wb") as f:
+            with atomic_file(self.entry_path(key), make_parents=True) as f:
                 np.savez(f, **arrays)
-            os.replace(tmp, final)
-            tmp = None
             self.stats.writes += 1
-        except OSError:
+        except OSError:                      # a read-only or full cache never fails a render
             self.stats.write_errors += 1
-        finally:
-            if tmp is not None:
-                try:
-                    os.unlink(tmp)
-                except OSError:
-                    pass
 
     def _write_json(self, path: Path, obj: dict) -> None:
-        tmp = None
         try:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            fd, tmp = tempfile.mkstemp(prefix=".idx.", suffix=".tmp", dir=path.parent)
-            with os.fdopen(fd, "w", encoding="utf-8") as f:
-                json.dump(obj, f)
-            os.replace(tmp, path)
-            tmp = None
+            write_bytes_atomic(path, json.dumps(obj).encode("utf-8"), make_parents=True)
         except OSError:
             self.stats.write_errors += 1
-        finally:
-            if tmp is not None:
-                try:
-                    os.unlink(tmp)
-                except OSError:
-                    pass
 

@@ -1,24 +1,27 @@
-"""Atomic file writes for every file ggl produces (images, goldens, reports, JUnit XML):
-a temp file in the target folder, fsync, then ``os.replace``. A killed run leaves either the
-old file or the complete new one, never a partial file, and no temp file on failure."""
+"""Atomic file writes for every file ggl produces (images, goldens, reports, JUnit XML, the
+mesh cache): a temp file in the target folder, fsync, then ``os.replace``. A killed run leaves
+either the old file or the complete new one, never a partial file, and no temp file on failure."""
 
 from __future__ import annotations
 
 import os
 import tempfile
+from contextlib import contextmanager
 from pathlib import Path
+from typing import BinaryIO, Iterator
 
 
-def write_bytes_atomic(path: str | Path, data: bytes, make_parents: bool = False) -> Path:
-    """Write ``data`` to ``path`` atomically. The file gets the usual permissions for new
-    files (``0o666`` less the umask), not the temp file's ``0o600``."""
+@contextmanager
+def atomic_file(path: str | Path, make_parents: bool = False) -> Iterator[BinaryIO]:
+    """A binary file to write; on a clean exit it replaces ``path``. The file gets the usual
+    permissions for new files (``0o666`` less the umask), not the temp file's ``0o600``."""
     target = Path(path)
     if make_parents:
         target.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
     try:
         with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
+            yield fh
             fh.flush()
             os.fsync(fh.fileno())
         umask = os.umask(0)
@@ -31,4 +34,10 @@ def write_bytes_atomic(path: str | Path, data: bytes, make_parents: bool = False
         except FileNotFoundError:
             pass
         raise
-    return target
+
+
+def write_bytes_atomic(path: str | Path, data: bytes, make_parents: bool = False) -> Path:
+    """Write ``data`` to ``path`` atomically (see :func:`atomic_file`)."""
+    with atomic_file(path, make_parents) as fh:
+        fh.write(data)
+    return Path(path)
