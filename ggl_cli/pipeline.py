@@ -46,10 +46,9 @@ def asset_files(parsed: ParsedScene, library: AssetLibrary, rl: RenderList | Non
         if key.startswith("file:"):
             p = key_path(key[5:])
             files.add(p)
-            data = library._meshes.get(key)
+            data = library.loaded_mesh(key)
             if data is not None:
-                for extra in getattr(data, "dependencies", ()) or ():
-                    files.add(Path(extra))
+                files.update(Path(extra) for extra in data.dependencies)
     if rl is not None:
         for key in rl.textures:
             files.add(key_path(key))

@@ -86,6 +86,10 @@ class AssetLibrary:
         self._mesh_deps[key] = [(d, file_key(Path(d))) for d in data.dependencies]
         return data
 
+    def loaded_mesh(self, key: str) -> MeshData | None:
+        """The mesh under ``key`` if it is loaded (no loading, no stats)."""
+        return self._meshes.get(key)
+
     def add_mesh(self, key: str, data: MeshData) -> None:
         """Provide a mesh directly (API use: generated geometry under a ``builtin:`` or own key)."""
         self._meshes[key] = data

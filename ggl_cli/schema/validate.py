@@ -140,11 +140,40 @@ def _got(value: Any) -> str:
     return f" (got {text})"
 
 
+def _value_at(data: Any, loc: Loc) -> Any:
+    cur = data
+    for part in loc:
+        try:
+            cur = cur[part]
+        except (KeyError, IndexError, TypeError):
+            return None
+    return cur
+
+
+# fields whose type is a union: one clear message instead of one per alternative
+_UNION_FIELDS = {"scale": "should be a positive number or a list [x, y, z] of positive numbers"}
+
+
 def _pydantic_diagnostics(exc: ValidationError, data: Any, marks: Marks, file: str) -> list[Diagnostic]:
     diags: list[Diagnostic] = []
     seen: set[tuple] = set()
+    merged: set[Loc] = set()
     for err in exc.errors(include_url=False):
         loc = _clean_loc(err["loc"], data)
+        for i in range(len(loc), 0, -1):
+            field = loc[i - 1]
+            if isinstance(field, str) and field in _UNION_FIELDS and len(err["loc"]) > len(loc):
+                here = loc[:i]
+                if here not in merged:
+                    merged.add(here)
+                    value = _value_at(data, here)
+                    line, col = marks.find(here)
+                    diags.append(Diagnostic(file, line, col, dotted_path(here),
+                                            f"{_UNION_FIELDS[field]}{_got(value)}"))
+                loc = None
+                break
+        if loc is None:
+            continue
         etype = err["type"]
         msg = err["msg"]
         if msg.startswith("Value error, "):
@@ -157,8 +186,15 @@ def _pydantic_diagnostics(exc: ValidationError, data: Any, marks: Marks, file: s
             msg = f"unknown key '{key}'{_suggest(key, options)}"
             prefer_key = True
         elif etype == "missing":
-            msg = f"required key '{loc[-1]}' is missing" if loc else "required key is missing"
-            line, col = marks.find(loc[:-1])
+            parent = _value_at(data, loc[:-1])
+            if loc and isinstance(loc[-1], int) and isinstance(parent, list):
+                # a short [x, y, z]: report the list, not its missing element
+                loc = loc[:-1]
+                msg = f"expected a list of 3 numbers, got {len(parent)}"
+                line, col = marks.find(loc)
+            else:
+                msg = f"required key '{loc[-1]}' is missing" if loc else "required key is missing"
+                line, col = marks.find(loc[:-1])
             d = Diagnostic(file, line, col, dotted_path(loc), msg)
             if (d.line, d.path, d.message) not in seen:
                 seen.add((d.line, d.path, d.message))
