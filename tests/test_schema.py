@@ -62,3 +62,19 @@ def test_defaults_follow_the_contract():
         ((0.8, 0.8, 0.8), (0.8, 0.8, 0.8), (0, 0, 0), 32, (0, 0, 0))
     o = s.objects[0]
     assert (o.shading, o.position, o.rotation, o.scale) == ("blinn", (0, 0, 0), (0, 0, 0), 1)
+
+
+def test_readme_example_scene_is_valid(tmp_path):
+    """The scene shown in the README validates (written where a scene in scenes/ would be)."""
+    import re
+    from ggl_cli.pipeline import check_scene
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    block = next(b for b in re.findall(r"```yaml\n(.*?)```", text, re.S) if b.lstrip().startswith("# yaml-language-server"))
+    (tmp_path / "scenes").mkdir()
+    (tmp_path / "assets").symlink_to(ROOT / "assets")
+    scene = tmp_path / "scenes" / "example.yaml"
+    scene.write_text(block, encoding="utf-8")
+    parsed, warnings = check_scene(scene)
+    assert not warnings
+    assert {"ball", "pedestal", "tip", "knot"} <= {o.name for o in parsed.scene.objects} | {
+        c.name for o in parsed.scene.objects for c in o.children}
