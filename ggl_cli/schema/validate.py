@@ -178,6 +178,8 @@ def _pydantic_diagnostics(exc: ValidationError, data: Any, marks: Marks, file: s
         msg = err["msg"]
         if msg.startswith("Value error, "):
             msg = msg[len("Value error, "):]
+        if etype in ("float_parsing", "int_parsing"):     # drop ", unable to parse string as ..."
+            msg = msg.split(",")[0]
         prefer_key = False
         if etype == "extra_forbidden":
             key = loc[-1] if loc else ""
