@@ -123,6 +123,7 @@ def run_batch(scenes: list[Path], out_dir: Path, jobs: int, stats: bool, strict:
             from ..errors import OptionError
             raise OptionError(f"{s}: same output name as {stems[s.stem]} ({s.stem}.png) in --out-dir")
         stems[s.stem] = s
+    created = not out_dir.exists()
     out_dir.mkdir(parents=True, exist_ok=True)
     names = [str(s) for s in scenes]
     t0 = time.perf_counter()
@@ -137,6 +138,8 @@ def run_batch(scenes: list[Path], out_dir: Path, jobs: int, stats: bool, strict:
             failed += 1
             worst = max(worst, code)
             typer.echo(text, err=True)
+    if created and failed == len(results) and not any(out_dir.iterdir()):
+        out_dir.rmdir()                  # nothing rendered: leave nothing behind
     workers = max(1, min(jobs, len(names)))
     typer.echo(f"rendered {len(results) - failed} of {len(results)} scenes into {out_dir}"
                + (f"; {failed} failed" if failed else "")
