@@ -37,6 +37,9 @@ def _init_worker(out_dir: str, stats: bool, strict: bool, use_cache: bool, own_p
     oversubscribe the machine N times). Other drivers ignore it; the pixels do not depend on it.
     """
     import os
+    if own_process:   # terminated (the pool broke): unwind, so a half-written temp file is removed
+        from .main import exit_on_sigterm
+        exit_on_sigterm()
     if lp_threads > 0:
         os.environ.setdefault("LP_NUM_THREADS", str(lp_threads))
     from ..pipeline import Renderer
@@ -116,6 +119,16 @@ def render_batch(names: list[str], out_dir: str, jobs: int, stats: bool, strict:
     return [got[n] for n in names]  # type: ignore[misc]
 
 
+def _sweep_temp_files(out_dir: Path, scenes: list[Path]) -> None:
+    """Remove temp files a killed worker left behind (``.<stem>.png.*.tmp``, see writers.atomic)."""
+    for s in scenes:
+        for tmp in out_dir.glob(f".{s.stem}.png.*.tmp"):
+            try:
+                tmp.unlink()
+            except OSError:
+                pass
+
+
 def run_batch(scenes: list[Path], out_dir: Path, jobs: int, stats: bool, strict: bool, use_cache: bool) -> int:
     stems: dict[str, Path] = {}
     for s in scenes:
@@ -138,6 +151,7 @@ def run_batch(scenes: list[Path], out_dir: Path, jobs: int, stats: bool, strict:
             failed += 1
             worst = max(worst, code)
             typer.echo(text, err=True)
+    _sweep_temp_files(out_dir, scenes)
     if created and failed == len(results) and not any(out_dir.iterdir()):
         out_dir.rmdir()                  # nothing rendered: leave nothing behind
     workers = max(1, min(jobs, len(names)))

@@ -122,7 +122,18 @@ def _register_extra_commands() -> None:
 _register_extra_commands()
 
 
+def exit_on_sigterm() -> None:
+    """Turn SIGTERM into SystemExit(143), so ``finally`` blocks run: an atomic write being
+    made removes its temp file instead of leaving it behind."""
+    import signal
+
+    def handler(signum, frame):
+        raise SystemExit(128 + signum)
+    signal.signal(signal.SIGTERM, handler)
+
+
 def main() -> None:
+    exit_on_sigterm()
     try:
         app()
     except KeyboardInterrupt:
