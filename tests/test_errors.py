@@ -160,3 +160,25 @@ def test_check_needs_no_gpu(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip().splitlines()[-1] == "False"      # never imported moderngl
     assert "ok" in proc.stderr + proc.stdout
+
+
+def test_render_stats_report_uploads_reuse_culling_and_draws(tmp_path):
+    (tmp_path / "m.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    scene = tmp_path / "s.yaml"
+    scene.write_text(GOOD.replace("objects:\n  - {mesh: cube}\n", "objects:\n"
+                                  "  - {mesh: cube, position: [-1, 0, 0]}\n"
+                                  "  - {mesh: cube, position: [1, 0, 0]}\n"
+                                  "  - {mesh: m.obj}\n"
+                                  "  - {name: gone, mesh: sphere, position: [0, 0, 50]}\n"))
+    env = dict(os.environ, XDG_CACHE_HOME=str(tmp_path / "cache"))
+    runs = [subprocess.run([sys.executable, "-m", "ggl_cli.cli.main", "render", str(scene), "-o",
+                            str(tmp_path / "o.png"), "--stats"], capture_output=True, text=True, env=env, timeout=120)
+            for _ in range(2)]
+    for proc in runs:
+        assert proc.returncode == 0, proc.stderr
+        err = proc.stderr
+        assert "drawn      2 draw calls, 3 instances" in err        # two cubes batched, one OBJ
+        assert "culled     1 objects (gone)" in err
+        assert "meshes     uploaded 2, reused 0" in err
+    assert "disk cache hits 0, misses 1, writes 1" in runs[0].stderr
+    assert "disk cache hits 1, misses 0, writes 0" in runs[1].stderr

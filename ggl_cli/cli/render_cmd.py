@@ -9,6 +9,11 @@ import typer
 from ..errors import OptionError
 
 
+def _names(culled, most: int = 8) -> str:
+    names = [c.name for c in culled[:most]]
+    return ", ".join(names) + (f", ... {len(culled) - most} more" if len(culled) > most else "")
+
+
 def _print_stats(result) -> None:
     s = result.stats
     rl = result.renderlist
@@ -16,7 +21,7 @@ def _print_stats(result) -> None:
         f"scene      {result.scene.path}",
         f"output     {rl.width}x{rl.height}, {rl.samples} samples, {rl.color_space}",
         f"drawn      {s.draws} draw calls, {s.instances} instances, {s.triangles} triangles",
-        f"culled     {s.culled} objects" + (f" ({', '.join(c.name for c in rl.culled)})" if rl.culled else ""),
+        f"culled     {s.culled} objects" + (f" ({_names(rl.culled)})" if rl.culled else ""),
     ]
     for kind in ("programs", "meshes", "textures"):
         lines.append(f"{kind:<10} uploaded {s.uploads.get(kind, 0)}, reused {s.reuses.get(kind, 0)}, "
