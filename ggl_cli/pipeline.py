@@ -58,41 +58,15 @@ def asset_files(parsed: ParsedScene, library: AssetLibrary, rl: RenderList | Non
     return sorted(files)
 
 
-DEFAULT_MAX_TARGET_MB = 4096
-
-
-def target_bytes(width: int, height: int, samples: int) -> int:
-    """GPU memory of the render targets: RGBA32F colour + 32-bit depth per sample, RGBA8 output."""
-    return width * height * (samples * (16 + 4) + 4)
-
-
 def check_output_limits(parsed: ParsedScene, info) -> None:
-    """Output size and samples against this GL implementation (and a memory budget), as
-    scene errors pointing at the ``output`` keys."""
-    import os
+    """The GL implementation's limits for the output (:func:`ggl_cli.gpu.context.output_limit_problems`)
+    as scene errors pointing at the ``output`` keys."""
+    from .gpu.context import output_limit_problems
     out = parsed.scene.output
-    file = str(parsed.path)
-    diags = []
-
-    def at(key: str, message: str) -> None:
-        line, col = parsed.marks.find(("output", key))
-        diags.append(Diagnostic(file, line, col, f"output.{key}", message))
-
-    limit = info.max_texture_size
-    for key, value in (("width", out.width), ("height", out.height)):
-        if limit and value > limit:
-            at(key, f"{value} exceeds this GL implementation's limit of {limit} pixels ({info.renderer})")
-    if out.samples > max(1, info.max_samples):
-        at("samples", f"{out.samples} exceeds this GL implementation's maximum of {info.max_samples} "
-                      f"samples ({info.renderer})")
-    budget_mb = int(os.environ.get("GGL_MAX_TARGET_MB", DEFAULT_MAX_TARGET_MB))
-    need = target_bytes(out.width, out.height, out.samples)
-    if not diags and need > budget_mb * 2 ** 20:
-        at("width", f"{out.width}x{out.height} with {out.samples} samples needs {need / 2 ** 30:.1f} GiB of "
-                    f"render targets, over the {budget_mb / 1024:g} GiB budget: lower the size or samples, "
-                    f"or raise GGL_MAX_TARGET_MB")
-    if diags:
-        raise SceneError(diags)
+    problems = output_limit_problems(out.width, out.height, out.samples, info)
+    if problems:
+        raise SceneError([Diagnostic(str(parsed.path), *parsed.marks.find(("output", key)), f"output.{key}", msg)
+                          for key, msg in problems])
 
 
 def load_scene(path: str | Path) -> ParsedScene:

@@ -22,6 +22,35 @@ class GpuInfo:
     backend: str
 
 
+DEFAULT_MAX_TARGET_MB = 4096
+
+
+def target_bytes(width: int, height: int, samples: int) -> int:
+    """GPU memory of the render targets: RGBA32F colour + 32-bit depth per sample, RGBA8 output."""
+    return width * height * (samples * (16 + 4) + 4)
+
+
+def output_limit_problems(width: int, height: int, samples: int, info: GpuInfo) -> list[tuple[str, str]]:
+    """What this GL implementation (and the render-target memory budget, ``GGL_MAX_TARGET_MB``)
+    cannot do for an output of this size: ``(output key, message)`` pairs, empty when fine."""
+    problems: list[tuple[str, str]] = []
+    limit = info.max_texture_size
+    for key, value in (("width", width), ("height", height)):
+        if limit and value > limit:
+            problems.append((key, f"{value} exceeds this GL implementation's limit of {limit} pixels "
+                                  f"({info.renderer})"))
+    if samples > max(1, info.max_samples):
+        problems.append(("samples", f"{samples} exceeds this GL implementation's maximum of "
+                                    f"{info.max_samples} samples ({info.renderer})"))
+    budget_mb = int(os.environ.get("GGL_MAX_TARGET_MB", DEFAULT_MAX_TARGET_MB))
+    need = target_bytes(width, height, samples)
+    if not problems and need > budget_mb * 2 ** 20:
+        problems.append(("width", f"{width}x{height} with {samples} samples needs {need / 2 ** 30:.1f} GiB "
+                                  f"of render targets, over the {budget_mb / 1024:g} GiB budget: lower the "
+                                  f"size or samples, or raise GGL_MAX_TARGET_MB"))
+    return problems
+
+
 def _missing_libraries(backend: str) -> list[str]:
     names = {"egl": ["EGL", "GL"], "x11": ["GL", "X11"]}.get(backend, [])
     return [f"lib{n}.so" for n in names if ctypes.util.find_library(n) is None]

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..errors import OptionError
 from ..renderlist import DrawItem, Pass, ProgramKey, RenderList, RenderState
-from .context import create_context, gpu_info
+from .context import create_context, gpu_info, output_limit_problems
 from .resources import ResourceManager
 from .state import StateApplier
 from .targets import MainTarget
@@ -90,13 +90,9 @@ class Executor:
 
     # -- frame -----------------------------------------------------------------------------
     def _check_limits(self, rl: RenderList) -> None:
-        limit = self.info.max_texture_size
-        if limit and (rl.width > limit or rl.height > limit):
-            raise OptionError(f"output {rl.width}x{rl.height} exceeds this GL implementation's limit "
-                              f"of {limit} pixels per side")
-        if rl.samples > max(1, self.info.max_samples):
-            raise OptionError(f"output.samples {rl.samples} exceeds this GL implementation's maximum "
-                              f"of {self.info.max_samples}")
+        problems = output_limit_problems(rl.width, rl.height, rl.samples, self.info)
+        if problems:
+            raise OptionError("; ".join(f"output.{key}: {msg}" for key, msg in problems))
 
     def _target_for(self, rl: RenderList) -> MainTarget:
         t = self._target
