@@ -23,11 +23,9 @@ def shared_assets() -> Path:
 
 
 @pytest.fixture(scope="session")
-def renderer():
-    from ggl_cli.pipeline import Renderer
-    r = Renderer()
-    yield r
-    r.release()
+def renderer(ggl_renderer):
+    """The session's warm Renderer: the one the ggl pytest plugin offers users (ggl_renderer)."""
+    return ggl_renderer
 
 
 @pytest.fixture

@@ -58,14 +58,12 @@ def run_render(scenes: list[Path], output: Path | None, out_dir: Path | None, jo
     target = output if output is not None else Path(scene).with_suffix(".png").name
     target = Path(target)
     check_output_path(target)
-    from ..pipeline import Renderer, load_scene, output_metadata
+    from ..pipeline import Renderer, load_scene
     from ..cli.main import print_warnings
-    from ..writers.image import write_image
     parsed = load_scene(scene)       # validate before creating a GL context
     with Renderer(strict=strict, use_cache=use_cache) as renderer:
-        result = renderer.render(parsed)
+        result = render_to(renderer, parsed, target)
         print_warnings(result.warnings)
-        write_image(target, result.pixels, output_metadata(renderer, Path(scene)))
         if stats:
             _print_stats(result)
             line = _disk_stats_line(renderer)
@@ -75,14 +73,21 @@ def run_render(scenes: list[Path], output: Path | None, out_dir: Path | None, jo
     return 0
 
 
-def render_one_to(renderer, scene: Path, target: Path, stats: bool) -> list:
+def render_to(renderer, scene, target: Path):
+    """Render ``scene`` (a path or a parsed scene) and write it to ``target`` with its metadata."""
     from ..pipeline import output_metadata
     from ..writers.image import write_image
     result = renderer.render(scene)
-    write_image(target, result.pixels, output_metadata(renderer, Path(scene)))
+    write_image(target, result.pixels, output_metadata(renderer, result.scene.path))
+    return result
+
+
+def render_one_to(renderer, scene: Path, target: Path, stats: bool) -> list:
+    """A batch worker's render: write, print stats if asked, return the warnings."""
+    result = render_to(renderer, scene, target)
     if stats:
         _print_stats(result)
     return result.warnings
 
 
-__all__ = ["run_render", "render_one_to"]
+__all__ = ["run_render", "render_to", "render_one_to"]
