@@ -12,7 +12,6 @@ raised here to cover ``DEFAULT_MAX_SIZE`` squared, and its error is reported as 
 
 from __future__ import annotations
 
-import stat as _stat
 import warnings as _pywarnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,6 +20,7 @@ import numpy as np
 from PIL import Image, UnidentifiedImageError
 
 from ..errors import AssetError
+from .files import stat_asset_file
 from .registry_names import IMAGE_EXTENSIONS
 
 DEFAULT_MAX_SIZE = 16384
@@ -54,14 +54,8 @@ def _supported() -> str:
 def load_image(path: str | Path, max_size: int = DEFAULT_MAX_SIZE) -> ImageData:
     """Decode ``path`` to RGBA. Raises AssetError for every kind of bad file."""
     p = Path(path)
-    try:
-        st = p.stat()
-    except FileNotFoundError:
-        raise AssetError.at(p, "image file not found") from None
-    except OSError as e:
-        raise AssetError.at(p, f"cannot read image: {e.strerror or e}") from None
-    if _stat.S_ISDIR(st.st_mode):
-        raise AssetError.at(p, "is a directory, not an image")
+    st = stat_asset_file(p, missing="image file not found", unreadable="cannot read image",
+                         directory="is a directory, not an image")
     if st.st_size == 0:
         raise AssetError.at(p, "image file is empty")
     try:

@@ -11,13 +11,13 @@ geometry modules share; :class:`_Irregular` is how their fast paths ask for norm
 from __future__ import annotations
 
 import re
-import stat as _stat
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from ...errors import AssetError
+from ..files import stat_asset_file
 
 MAX_OBJ_BYTES = 4 * 1024 ** 3          # larger files are refused, not parsed
 
@@ -35,14 +35,8 @@ _WS_TABLE = bytes.maketrans(b"\t\x0b\x0c", b"   ")
 def read_obj_bytes(path: str | Path) -> bytes:
     """The raw bytes of an OBJ file, or an AssetError saying why they can't be read."""
     p = Path(path)
-    try:
-        st = p.stat()
-    except FileNotFoundError:
-        raise AssetError.at(p, "file not found") from None
-    except OSError as e:
-        raise AssetError.at(p, f"cannot read file: {e.strerror or e}") from None
-    if _stat.S_ISDIR(st.st_mode):
-        raise AssetError.at(p, "is a directory, not an OBJ file")
+    st = stat_asset_file(p, missing="file not found", unreadable="cannot read file",
+                         directory="is a directory, not an OBJ file")
     if st.st_size > MAX_OBJ_BYTES:
         raise AssetError.at(p, f"file is {st.st_size} bytes; OBJ files over "
                                f"{MAX_OBJ_BYTES // 1024 ** 3} GiB are not loaded")
