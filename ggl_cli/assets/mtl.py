@@ -226,6 +226,11 @@ def parse_mtl(path: Path, raw: bytes, warnings: Warnings) -> dict[str, MtlMateri
     return mats
 
 
+#: MTL keys copied as they are into MtlMaterial fields.
+_MTL_FIELDS = {"ka": "ambient", "kd": "diffuse", "ks": "specular", "ke": "emissive", "ns": "shininess",
+               "illum": "illum"}
+
+
 def _make(c: dict) -> MtlMaterial:
     if "d" in c:
         opacity = c["d"]
@@ -235,18 +240,7 @@ def _make(c: dict) -> MtlMaterial:
         opacity = 1.0
     opts = c.get("tex_opts", {})
     kw = dict(name=c["name"], opacity=min(max(opacity, 0.0), 1.0))
-    if "ka" in c:
-        kw["ambient"] = c["ka"]
-    if "kd" in c:
-        kw["diffuse"] = c["kd"]
-    if "ks" in c:
-        kw["specular"] = c["ks"]
-    if "ke" in c:
-        kw["emissive"] = c["ke"]
-    if "ns" in c:
-        kw["shininess"] = c["ns"]
-    if "illum" in c:
-        kw["illum"] = c["illum"]
+    kw.update({field: c[key] for key, field in _MTL_FIELDS.items() if key in c})
     m = MtlMaterial(**kw)
     return replace(m, texture=c.get("texture"), alpha_texture=c.get("alpha_texture"),
                    texture_scale=opts.get("s", m.texture_scale),
