@@ -52,8 +52,8 @@ class AssetLibrary:
         from ..schema.models import BUILTIN_MESHES
         if mesh in BUILTIN_MESHES:
             return f"builtin:{mesh}"
-        p = Path(mesh.replace("\\", "/")).expanduser()
-        p = p if p.is_absolute() else base_dir / p
+        from ..io.paths import resolve_relative
+        p = resolve_relative(base_dir, mesh)
         return "file:" + file_key(p.resolve())
 
     def mesh(self, key: str) -> MeshData:

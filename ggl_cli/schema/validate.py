@@ -17,6 +17,7 @@ from typing import Any
 from pydantic import BaseModel, ValidationError
 
 from ..errors import Diagnostic, SceneError
+from ..io.paths import resolve_relative
 from ..io.yamlmarks import Loc, Marks, dotted_path, load_yaml_with_marks
 from . import models as m
 
@@ -35,8 +36,7 @@ class ParsedScene:
         return self.path.parent
 
     def resolve(self, rel: str) -> Path:
-        p = Path(rel.replace("\\", "/")).expanduser()
-        return p if p.is_absolute() else (self.base_dir / p)
+        return resolve_relative(self.base_dir, rel)
 
 
 def _suggest(word: str, options: typing.Iterable[str]) -> str:
@@ -259,8 +259,7 @@ def _semantic_diagnostics(scene: m.Scene, marks: Marks, path: Path) -> list[Diag
             add(loc, f"unknown material '{name}'{_suggest(name, mats)} (materials: {known})")
 
     def check_file(rel: str, loc: Loc, what: str) -> None:
-        p = Path(rel.replace("\\", "/")).expanduser()
-        p = p if p.is_absolute() else path.parent / p
+        p = resolve_relative(path.parent, rel)
         if not p.exists():
             add(loc, f"{what} file not found: {p}")
         elif p.is_dir():

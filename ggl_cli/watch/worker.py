@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Callable
 
 from ..errors import GglError
+from ..io.paths import resolve_relative
 from .state import WatchState, file_signature
 
 LogFn = Callable[..., None]     # log(message, error=False)
@@ -44,8 +45,7 @@ def referenced_files(scene_path: Path) -> set[Path]:
 
     def add(rel) -> None:
         if isinstance(rel, str) and rel.strip():
-            p = Path(rel.replace("\\", "/")).expanduser()
-            out.add(p if p.is_absolute() else base / p)
+            out.add(resolve_relative(base, rel))
 
     mats = data.get("materials")
     if isinstance(mats, dict):
