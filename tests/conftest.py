@@ -1,8 +1,13 @@
-"""Shared fixtures: one warm Renderer per test session, scene-dict rendering, asset paths."""
+"""Shared fixtures: one warm Renderer per test session, scene-dict rendering, asset paths,
+and the outside tools some tests need (Chromium, Xvfb): missing ones fail under CI=true and
+skip elsewhere."""
 
 from __future__ import annotations
 
 import os
+import shutil
+import subprocess
+import time
 from pathlib import Path
 
 import numpy as np
@@ -13,13 +18,56 @@ ROOT = Path(__file__).resolve().parents[1]
 SHARED_ASSETS = ROOT.parent / "shared" / "assets"
 
 
+CHROMIUM = os.environ.get("GGL_CHROMIUM", "/usr/bin/chromium")
+CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking",
+                 "--disable-component-update", "--disable-sync", "--no-first-run", "--disable-quic",
+                 "--force-color-profile=srgb"]
+
+
+def require(available: bool, what: str) -> None:
+    """A test needs something outside the project: fail when it is missing under CI=true
+    (``./install.sh --test`` installs it), skip elsewhere."""
+    if available:
+        return
+    if os.environ.get("CI", "").lower() == "true":
+        pytest.fail(f"{what} (CI=true)")
+    pytest.skip(what)
+
+
 def shared_assets() -> Path:
-    """The real-world assets beside the checkout: fail under CI when missing, else skip."""
-    if not SHARED_ASSETS.is_dir():
-        if os.environ.get("CI") == "true":
-            pytest.fail(f"{SHARED_ASSETS} is missing (CI=true)")
-        pytest.skip(f"{SHARED_ASSETS} not found")
+    """The real-world assets beside the checkout."""
+    require(SHARED_ASSETS.is_dir(), f"shared assets folder missing: {SHARED_ASSETS}")
     return SHARED_ASSETS
+
+
+def chromium() -> str:
+    """Debian's Chromium and Playwright, for browser tests; the executable's path."""
+    try:
+        import playwright.sync_api  # noqa: F401
+    except ImportError:
+        require(False, "playwright is not installed")
+    require(Path(CHROMIUM).exists() or shutil.which(CHROMIUM) is not None,
+            f"{CHROMIUM} not found: apt-get install -y chromium")
+    return CHROMIUM
+
+
+@pytest.fixture
+def xvfb_display():
+    """A virtual X display (Xvfb) for the test: its name, e.g. ``:91``."""
+    require(shutil.which("Xvfb") is not None, "Xvfb is missing: apt-get install -y xvfb")
+    n = next(i for i in range(90, 160)
+             if not Path(f"/tmp/.X11-unix/X{i}").exists() and not Path(f"/tmp/.X{i}-lock").exists())
+    proc = subprocess.Popen(["Xvfb", f":{n}", "-screen", "0", "1024x768x24", "-nolisten", "tcp"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 10
+        while not Path(f"/tmp/.X11-unix/X{n}").exists():
+            assert proc.poll() is None and time.monotonic() < deadline, "Xvfb did not start"
+            time.sleep(0.05)
+        yield f":{n}"
+    finally:
+        proc.terminate()
+        proc.wait(10)
 
 
 @pytest.fixture(scope="session")
@@ -36,3 +84,19 @@ def render_dict(renderer, tmp_path):
         path.write_text(yaml.safe_dump(scene, sort_keys=False), encoding="utf-8")
         return renderer.render(path).pixels
     return run
+
+
+def watch_scene_text(color=(0.8, 0.1, 0.1), mesh: str = "cube", width: int = 96, height: int = 64) -> str:
+    """A small, fast scene for the ggl watch tests: one cube of the given colour."""
+    r, g, b = color
+    return (
+        "ggl: 1\n"
+        f"output: {{width: {width}, height: {height}, samples: 1}}\n"
+        "camera: {position: [0, 2, 5]}\n"
+        "lights:\n"
+        "  - {type: directional, direction: [-1, -1, -1]}\n"
+        "materials:\n"
+        f"  m: {{diffuse: [{r}, {g}, {b}]}}\n"
+        "objects:\n"
+        f"  - {{mesh: {mesh}, material: m, position: [0, 0.5, 0]}}\n"
+    )

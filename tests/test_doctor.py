@@ -110,28 +110,11 @@ def test_doctor_bad_option():
     assert r.returncode == 2 and "--backend" in r.stderr
 
 
-def test_doctor_probes_x11_on_a_virtual_display(tmp_path):
+def test_doctor_probes_x11_on_a_virtual_display(xvfb_display):
     """With an X server (Xvfb) the X11/GLX backend is probed for real."""
-    import shutil
-    import time
-    if shutil.which("Xvfb") is None:
-        if os.environ.get("CI") == "true":
-            pytest.fail("Xvfb is missing (CI=true): ./install.sh --test installs it")
-        pytest.skip("Xvfb not installed")
-    n = next(i for i in range(120, 160) if not Path(f"/tmp/.X11-unix/X{i}").exists())
-    xvfb = subprocess.Popen(["Xvfb", f":{n}", "-screen", "0", "320x240x24", "-nolisten", "tcp"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    try:
-        deadline = time.monotonic() + 10
-        while not Path(f"/tmp/.X11-unix/X{n}").exists():
-            assert time.monotonic() < deadline, "Xvfb did not start"
-            time.sleep(0.1)
-        r = doctor("--json", display=f":{n}")
-        d = json.loads(r.stdout)
-        x11 = d["backends"]["x11"]
-        assert x11["ok"], x11
-        assert x11["checks"]["render"]["ok"] and x11["version_code"] >= 330
-        assert r.returncode == 0
-    finally:
-        xvfb.terminate()
-        xvfb.wait(10)
+    r = doctor("--json", display=xvfb_display)
+    d = json.loads(r.stdout)
+    x11 = d["backends"]["x11"]
+    assert x11["ok"], x11
+    assert x11["checks"]["render"]["ok"] and x11["version_code"] >= 330
+    assert r.returncode == 0

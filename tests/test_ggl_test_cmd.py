@@ -10,7 +10,6 @@ in headless Chromium (failing scene first), and ``ggl diff``'s metrics and exit 
 from __future__ import annotations
 
 import json
-import os
 import shutil
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -21,6 +20,8 @@ import yaml
 from typer.testing import CliRunner
 
 from ggl_cli.cli.main import app
+
+from conftest import CHROMIUM_ARGS, chromium
 
 W, H = 48, 36
 
@@ -310,24 +311,8 @@ def test_option_errors(tmp_path):
     assert res.exit_code == 2 and "same golden name" in out_of(res)
 
 
-def _browser_or_skip():
-    chromium = "/usr/bin/chromium"
-    reason = None
-    try:
-        from playwright.sync_api import sync_playwright  # noqa: F401
-    except ImportError:
-        reason = "playwright is not installed"
-    if reason is None and not (Path(chromium).exists() and shutil.which(chromium)):
-        reason = f"{chromium} is not installed (apt-get install chromium)"
-    if reason is not None:
-        if os.environ.get("CI", "").lower() == "true":
-            pytest.fail(reason)
-        pytest.skip(reason)
-    return chromium
-
-
 def test_report_from_ggl_test_in_headless_chromium(tmp_path):
-    chromium = _browser_or_skip()
+    executable = chromium()
     from playwright.sync_api import sync_playwright
 
     scenes = tmp_path / "scenes"
@@ -341,9 +326,7 @@ def test_report_from_ggl_test_in_headless_chromium(tmp_path):
     html_path = tmp_path / "rep" / "report.html"
     requests: list[str] = []
     with sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=chromium, headless=True,
-                                    args=["--no-sandbox", "--disable-gpu",
-                                          "--disable-background-networking"])
+        browser = p.chromium.launch(executable_path=executable, headless=True, args=CHROMIUM_ARGS)
         try:
             page = browser.new_page()
             page.on("request", lambda req: requests.append(req.url))

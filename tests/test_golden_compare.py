@@ -12,7 +12,6 @@ from PIL import Image
 
 from ggl_cli.errors import AssetError, OptionError
 from ggl_cli.golden import compare as compare_mod
-from ggl_cli.golden import metadata as metadata_mod
 from ggl_cli.golden.compare import (
     MASK_COLOR,
     MASK_DIM,

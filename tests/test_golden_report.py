@@ -7,7 +7,6 @@ import io
 import json
 import os
 import re
-import shutil
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -17,6 +16,7 @@ from PIL import Image
 
 from ggl_cli.golden.compare import MASK_COLOR, Tolerance, compare_images, flip_available, load_png
 from ggl_cli.golden.junit import junit_bytes, write_junit
+from conftest import CHROMIUM_ARGS, chromium
 from ggl_cli.golden.report import (
     SceneResult,
     append_github_step_summary,
@@ -25,10 +25,6 @@ from ggl_cli.golden.report import (
     write_report,
 )
 
-CHROMIUM = "/usr/bin/chromium"
-CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking",
-                 "--disable-component-update", "--disable-sync", "--no-first-run",
-                 "--disable-quic"]
 
 
 def gradient(h: int = 24, w: int = 32) -> np.ndarray:
@@ -246,28 +242,14 @@ def test_step_summary_unset_writes_nothing(tmp_path, monkeypatch, results):
 
 # -- the report in a real browser ---------------------------------------------------------
 
-def _browser_or_skip():
-    reason = None
-    try:
-        from playwright.sync_api import sync_playwright  # noqa: F401
-    except ImportError:
-        reason = "playwright is not installed"
-    if reason is None and not (Path(CHROMIUM).exists() and shutil.which(CHROMIUM)):
-        reason = f"{CHROMIUM} is not installed (apt-get install chromium)"
-    if reason is not None:
-        if os.environ.get("CI", "").lower() == "true":
-            pytest.fail(reason)
-        pytest.skip(reason)
-
-
 def test_report_in_headless_chromium(tmp_path, results):
-    _browser_or_skip()
+    executable = chromium()
     from playwright.sync_api import sync_playwright
 
     html_path = write_report(results, tmp_path / "report")
     requests: list[str] = []
     with sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=CHROMIUM, headless=True, args=CHROMIUM_ARGS)
+        browser = p.chromium.launch(executable_path=executable, headless=True, args=CHROMIUM_ARGS)
         try:
             page = browser.new_page()
             page.on("request", lambda req: requests.append(req.url))

@@ -6,7 +6,6 @@ with those arrays (exactly for lossless formats, within a tolerance for JPEG).
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
@@ -16,6 +15,8 @@ from PIL import Image
 from ggl_cli.assets.images import SUPPORTED_IMAGE_EXTENSIONS, ImageData, load_image
 from ggl_cli.assets.registry import load_image_file
 from ggl_cli.errors import AssetError
+
+from conftest import require
 
 HOSTILE = Path(__file__).parent / "hostile"
 ASSETS = Path(__file__).resolve().parents[2] / "shared" / "assets"
@@ -209,10 +210,7 @@ def test_hostile_image(name):
 # ----------------------------------------------------------------------------- real files
 
 def _need_assets():
-    if not ASSETS.is_dir():
-        if os.environ.get("CI", "").lower() == "true":
-            pytest.fail(f"shared assets folder missing: {ASSETS}")
-        pytest.skip(f"shared assets folder missing: {ASSETS}")
+    require(ASSETS.is_dir(), f"shared assets folder missing: {ASSETS}")
 
 
 @pytest.mark.parametrize("rel,mode", [

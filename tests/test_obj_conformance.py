@@ -10,7 +10,6 @@ Any other exception fails the test: a real file must never produce a traceback.
 
 from __future__ import annotations
 
-import os
 import re
 from pathlib import Path
 
@@ -19,6 +18,8 @@ import pytest
 
 from ggl_cli.assets.obj import load_obj
 from ggl_cli.errors import AssetError, Warnings
+
+from conftest import require
 
 ASSETS = Path(__file__).resolve().parents[2] / "shared" / "assets"
 
@@ -160,11 +161,7 @@ EXPECTED: dict[str, tuple] = {
 
 
 def _need_assets() -> None:
-    if not ASSETS.is_dir():
-        msg = f"shared assets folder missing: {ASSETS}"
-        if os.environ.get("CI", "").lower() == "true":
-            pytest.fail(msg)
-        pytest.skip(msg)
+    require(ASSETS.is_dir(), f"shared assets folder missing: {ASSETS}")
 
 
 def _all_objs() -> list[str]:

@@ -13,7 +13,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ggl_cli.assets import obj as objmod
 from ggl_cli.assets.meshdata import MeshGroup
 from ggl_cli.assets.mtl import load_mtl, resolve_mtllib
 from ggl_cli.assets.obj import load_obj

@@ -8,8 +8,6 @@ Without Chromium (or Playwright) the tests skip, or fail under ``CI=true``.
 
 from __future__ import annotations
 
-import os
-import shutil
 from pathlib import Path
 
 import numpy as np
@@ -17,46 +15,22 @@ import pytest
 
 from ggl_cli.watch.session import WatchSession
 
-
-def scene_text(color=(0.8, 0.1, 0.1)) -> str:
-    r, g, b = color
-    return ("ggl: 1\n"
-            "output: {width: 96, height: 64, samples: 1}\n"
-            "camera: {position: [0, 2, 5]}\n"
-            "lights:\n"
-            "  - {type: directional, direction: [-1, -1, -1]}\n"
-            "materials:\n"
-            f"  m: {{diffuse: [{r}, {g}, {b}]}}\n"
-            "objects:\n"
-            "  - {mesh: cube, material: m, position: [0, 0.5, 0]}\n")
+from conftest import CHROMIUM_ARGS, chromium
+from conftest import watch_scene_text as scene_text
 
 
 BROKEN_YAML = scene_text().replace("  m: {diffuse", "  m: diffuse: {diffuse")   # line 7
 BROKEN_LINE = 7
 
-CHROMIUM = os.environ.get("GGL_CHROMIUM", "/usr/bin/chromium")
-CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking",
-                 "--disable-component-update", "--disable-sync", "--no-first-run", "--disable-quic",
-                 "--force-color-profile=srgb"]
 WAIT_MS = 20_000
-
-
-def _unavailable(why: str):
-    if os.environ.get("CI") == "true":
-        pytest.fail(f"{why} (CI=true)")
-    pytest.skip(why)
 
 
 @pytest.fixture(scope="module")
 def browser():
-    if not (Path(CHROMIUM).exists() or shutil.which(CHROMIUM)):
-        _unavailable(f"{CHROMIUM} not found: apt-get install -y chromium")
-    try:
-        from playwright.sync_api import sync_playwright
-    except ImportError:
-        _unavailable("playwright is not installed")
+    executable = chromium()
+    from playwright.sync_api import sync_playwright
     with sync_playwright() as p:
-        b = p.chromium.launch(executable_path=CHROMIUM, headless=True, args=CHROMIUM_ARGS)
+        b = p.chromium.launch(executable_path=executable, headless=True, args=CHROMIUM_ARGS)
         yield b
         b.close()
 

@@ -30,22 +30,9 @@ from PIL import Image
 from ggl_cli.watch import server as server_mod
 from ggl_cli.watch.session import WatchSession
 
+from conftest import watch_scene_text as scene_text
+
 EVENT_TIMEOUT = 20.0
-
-
-def scene_text(color=(0.8, 0.1, 0.1), mesh: str = "cube", width: int = 96, height: int = 64) -> str:
-    r, g, b = color
-    return (
-        "ggl: 1\n"
-        f"output: {{width: {width}, height: {height}, samples: 1}}\n"
-        "camera: {position: [0, 2, 5]}\n"
-        "lights:\n"
-        "  - {type: directional, direction: [-1, -1, -1]}\n"
-        "materials:\n"
-        f"  m: {{diffuse: [{r}, {g}, {b}]}}\n"
-        "objects:\n"
-        f"  - {{mesh: {mesh}, material: m, position: [0, 0.5, 0]}}\n"
-    )
 
 
 # line 7 is the material; this breaks the YAML there

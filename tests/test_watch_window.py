@@ -4,13 +4,13 @@ read back through the X server, updated on save, errors in its title."""
 from __future__ import annotations
 
 import os
-import shutil
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import pytest
+
+from conftest import require
 
 SCENE = """\
 ggl: 1
@@ -19,40 +19,16 @@ camera: {{position: [0, 1, 3]}}
 """
 
 
-def need(what: str, ok: bool) -> None:
-    if not ok:
-        if os.environ.get("CI") == "true":
-            pytest.fail(f"{what} is missing (CI=true): ./install.sh --test installs it")
-        pytest.skip(f"{what} not available")
-
-
 @pytest.fixture
-def xdisplay():
-    need("Xvfb", shutil.which("Xvfb") is not None)
+def xdisplay(xvfb_display):
     try:
         import glfw  # noqa: F401
-        from Xlib import display  # noqa: F401
-    except Exception:  # noqa: BLE001
-        need("glfw and python-xlib", False)
-    for n in range(90, 120):
-        if not Path(f"/tmp/.X11-unix/X{n}").exists() and not Path(f"/tmp/.X{n}-lock").exists():
-            break
-    proc = subprocess.Popen(["Xvfb", f":{n}", "-screen", "0", "1024x768x24", "-nolisten", "tcp"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    name = f":{n}"
-    from Xlib import display
-    deadline = time.monotonic() + 10
-    while True:
-        try:
-            d = display.Display(name)
-            break
-        except Exception:  # noqa: BLE001 - not up yet
-            assert time.monotonic() < deadline, "Xvfb did not start"
-            time.sleep(0.1)
-    yield name, d
+        from Xlib import display
+    except Exception:  # noqa: BLE001 - ImportError, or glfw failing to load its library
+        require(False, "glfw and python-xlib are missing: pip install -e '.[test]'")
+    d = display.Display(xvfb_display)
+    yield xvfb_display, d
     d.close()
-    proc.terminate()
-    proc.wait(10)
 
 
 def pixel(d, x: int, y: int) -> tuple[int, int, int]:
