@@ -7,7 +7,7 @@ import numpy as np
 
 
 class PlainLoop:
-    def __init__(self, ctx, mesh, models: np.ndarray, view_projection: np.ndarray, eye, lights: dict,
+    def __init__(self, ctx, mesh, models: np.ndarray, pass_block: bytes,
                  material: dict, defines, width: int, height: int, samples: int):
         from ggl_cli.gpu import shader_source
         self.ctx = ctx
@@ -37,8 +37,9 @@ class PlainLoop:
         self.out = ctx.renderbuffer(size, 4)
         self.out_fbo = ctx.framebuffer([self.out])
         self.size = size
-        uniforms = {"u_view_projection": view_projection.T.astype(np.float32).tobytes(), "u_eye": tuple(eye),
-                    "u_uv_scale": (1.0, 1.0), "u_uv_offset": (0.0, 0.0), **material, **lights}
+        self.block = ctx.buffer(pass_block)       # the shaders' PassData block: camera and lights
+        self.prog["PassData"].binding = 0
+        uniforms = {"u_uv_scale": (1.0, 1.0), "u_uv_offset": (0.0, 0.0), **material}
         for k, v in uniforms.items():
             if k in self.prog:
                 if isinstance(v, bytes):
@@ -54,6 +55,7 @@ class PlainLoop:
         ctx.viewport = (0, 0, *self.size)
         ctx.enable_only(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
         self.fbo.clear(0.0, 0.0, 0.0, 1.0, depth=1.0)
+        self.block.bind_to_uniform_block(0)
         self.vao.render(vertices=self.triangles * 3, instances=self.instances)
         self.out_fbo.use()
         ctx.enable_only(moderngl.NOTHING)

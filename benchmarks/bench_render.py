@@ -67,7 +67,7 @@ def scene_file(tmp: Path, objects, width, height, samples=4) -> Path:
 def bench_sphere(tmp: Path, repeat: int) -> float:
     from ggl_cli.assets.primitives import sphere
     from ggl_cli.compile import compile_frame
-    from ggl_cli.gpu.executor import _light_uniforms
+    from ggl_cli.gpu.passdata import pack
     from ggl_cli.pipeline import Renderer, load_scene
     from _plain import PlainLoop
 
@@ -78,11 +78,7 @@ def bench_sphere(tmp: Path, repeat: int) -> float:
     parsed = load_scene(path)
     rl = compile_frame(parsed, r.library)
     item = rl.passes[0].items[0]
-    mat = item.material
-    plain = PlainLoop(r.executor.ctx, mesh, item.transforms, rl.passes[0].camera.view_projection,
-                      rl.passes[0].camera.eye, _light_uniforms(rl.passes[0]),
-                      {"u_mat_ambient": mat.ambient, "u_mat_diffuse": mat.diffuse, "u_mat_specular": mat.specular,
-                       "u_mat_shininess": mat.shininess, "u_mat_emissive": mat.emissive},
+    plain = PlainLoop(r.executor.ctx, mesh, item.transforms, pack(rl.passes[0].data), dict(item.uniforms),
                       item.program.defines, 1280, 720, 4)
     a = r.executor.execute(rl).pixels
     b = plain.frame()
@@ -117,7 +113,7 @@ def bench_process(repeat: int) -> float:
 def bench_cubes(tmp: Path, n: int, repeat: int) -> float:
     from ggl_cli.assets.primitives import cube
     from ggl_cli.compile import compile_frame
-    from ggl_cli.gpu.executor import _light_uniforms
+    from ggl_cli.gpu.passdata import pack
     from ggl_cli.pipeline import Renderer, load_scene
     from _plain import PlainLoop
 
@@ -130,11 +126,7 @@ def bench_cubes(tmp: Path, n: int, repeat: int) -> float:
     rl = compile_frame(parsed, r.library)
     assert rl.draw_count == 1, rl.draw_count
     item = rl.passes[0].items[0]
-    mat = item.material
-    plain = PlainLoop(r.executor.ctx, cube(), item.transforms, rl.passes[0].camera.view_projection,
-                      rl.passes[0].camera.eye, _light_uniforms(rl.passes[0]),
-                      {"u_mat_ambient": mat.ambient, "u_mat_diffuse": mat.diffuse, "u_mat_specular": mat.specular,
-                       "u_mat_shininess": mat.shininess, "u_mat_emissive": mat.emissive},
+    plain = PlainLoop(r.executor.ctx, cube(), item.transforms, pack(rl.passes[0].data), dict(item.uniforms),
                       item.program.defines, 640, 480, 4)
     same = np.array_equal(r.executor.execute(rl).pixels, plain.frame())
 

@@ -1,8 +1,15 @@
-"""The RenderList: a small frozen value describing one frame. stdlib + numpy only.
+"""The RenderList: a small frozen value describing one frame as a graph of passes. stdlib + numpy only.
 
-A frame is a tuple of :class:`Pass` values; each pass draws :class:`DrawItem` values into a
-target (the main colour target, or later an offscreen one) with one camera and one light set.
-Draw items hold no GPU objects: meshes, textures and programs are named by keys that the
+A frame declares its render targets by description (:class:`TargetDesc`: size, colour and
+depth formats, samples, 2D or cube) and runs :class:`Pass` values in order. Each pass names
+the target it writes and the targets it reads (samples); the executor allocates targets
+from a pool keyed by description and walks the passes. Resolving MSAA and encoding to 8
+bits is an ordinary pass (see ``compile/output.py``); the target named by
+``RenderList.output`` is read back.
+
+Per-pass data (camera, lights, time) is :class:`PassData`, uploaded once per pass as a
+uniform block. A :class:`DrawItem` names its program, vertex layout, textures by slot and
+its own uniforms; it holds no GPU objects: meshes, textures and programs are keys that the
 executor's caches turn into GPU objects. Items that share mesh, program, material and state
 are batched into one instanced item (``transforms`` holds one model matrix per instance).
 """
@@ -10,10 +17,15 @@ are batched into one instanced item (``transforms`` holds one model matrix per i
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Literal, Union
 
 import numpy as np
 
 Vec3 = tuple[float, float, float]
+UniformValue = Union[float, int, tuple[float, ...], bytes]
+
+#: Non-ambient lights in one pass's uniform block (the block's array length in shaders).
+MAX_LIGHTS = 32
 
 
 @dataclass(frozen=True)
@@ -27,14 +39,28 @@ class ProgramKey:
         return dict(self.defines)
 
 
+DepthFunc = Literal["<", "<=", "==", ">=", ">", "!=", "never", "always"]
+Blend = Literal["none", "alpha", "premultiplied", "additive"]
+Cull = Literal["back", "front", "none"]
+
+
 @dataclass(frozen=True)
 class RenderState:
-    """Fixed-function state for one draw; applied by ``gpu.state`` only."""
+    """Fixed-function state for one draw; applied by ``gpu.state`` only.
+
+    ``blend``: ``alpha`` is ``a * src + (1 - a) * dst``, ``premultiplied`` is
+    ``src + (1 - a) * dst``, ``additive`` is ``a * src + dst``. ``color_write=False`` with
+    ``depth_write=True`` is a depth-only pass (shadow maps); ``polygon_offset`` is
+    (factor, units) of glPolygonOffset, (0, 0) = off.
+    """
 
     depth_test: bool = True
     depth_write: bool = True
-    cull_back: bool = True
-    blend: bool = False
+    depth_func: DepthFunc = "<"
+    cull: Cull = "back"
+    blend: Blend = "none"
+    color_write: bool = True
+    polygon_offset: tuple[float, float] = (0.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -48,6 +74,8 @@ class MeshRef:
 
 @dataclass(frozen=True)
 class TextureRef:
+    """An image file sampled as a texture."""
+
     key: str                      # absolute path of the image file
     srgb: bool = True
     mipmaps: bool = True
@@ -55,7 +83,47 @@ class TextureRef:
 
 
 @dataclass(frozen=True)
+class TargetRef:
+    """An attachment of a render target of this frame, sampled as a texture."""
+
+    target: str
+    attachment: Literal["color", "depth"] = "color"
+
+
+@dataclass(frozen=True)
+class TextureBinding:
+    """A texture bound to unit ``slot`` and the sampler uniform that reads it."""
+
+    slot: int
+    uniform: str
+    source: Union[TextureRef, TargetRef]
+
+
+#: Per-vertex attributes of a mesh's vertex buffer, in buffer order (``gpu.resources`` interleaves them).
+MESH_ATTRIBUTES: tuple[tuple[str, int], ...] = (("in_position", 3), ("in_normal", 3), ("in_uv", 2))
+COLOR_ATTRIBUTE: tuple[str, int] = ("in_color", 3)
+#: Per-instance attributes built from ``DrawItem.transforms``: the model matrix and its normal matrix.
+INSTANCE_ATTRIBUTES: tuple[tuple[str, int], ...] = (("in_model", 16), ("in_normal_matrix", 9))
+
+
+@dataclass(frozen=True)
+class VertexLayout:
+    """The attributes a draw feeds its program: per vertex (from the mesh's buffer, in buffer
+    order) and per instance (from the item's transforms). Empty for procedural draws."""
+
+    vertex: tuple[tuple[str, int], ...] = MESH_ATTRIBUTES
+    instance: tuple[tuple[str, int], ...] = INSTANCE_ATTRIBUTES
+
+
+MESH_LAYOUT = VertexLayout()
+MESH_LAYOUT_COLORS = VertexLayout(vertex=MESH_ATTRIBUTES + (COLOR_ATTRIBUTE,))
+PROCEDURAL_LAYOUT = VertexLayout(vertex=(), instance=())
+
+
+@dataclass(frozen=True)
 class MaterialParams:
+    """A resolved material; ``compile/materials.py`` turns it into a draw's uniforms and textures."""
+
     ambient: Vec3
     diffuse: Vec3
     specular: Vec3
@@ -99,31 +167,119 @@ class CameraData:
 
 
 @dataclass(frozen=True, eq=False)
+class PassData:
+    """What a pass's programs share, uploaded once per pass (``gpu/passdata.py`` packs it)."""
+
+    camera: CameraData
+    lights: LightSet = LightSet((0.0, 0.0, 0.0))
+    time: float = 0.0
+
+
+@dataclass(frozen=True, eq=False)
 class DrawItem:
-    """One (possibly instanced) draw call."""
+    """One (possibly instanced) draw call.
+
+    ``mesh`` None draws ``vertex_count`` vertices with no buffers (a full-screen triangle);
+    ``uniforms`` are the item's own values (the pass's shared ones are in :class:`PassData`).
+    """
 
     names: tuple[str, ...]           # scene objects drawn by this item, one per instance
-    mesh: MeshRef
+    mesh: MeshRef | None
     program: ProgramKey
-    material: MaterialParams
     state: RenderState
     transforms: np.ndarray           # (instances, 4, 4) float32 model matrices, read-only
     bounds: np.ndarray               # (instances, 4) world bounding spheres: x, y, z, radius
+    layout: VertexLayout = MESH_LAYOUT
+    textures: tuple[TextureBinding, ...] = ()
+    uniforms: tuple[tuple[str, UniformValue], ...] = ()
+    vertex_count: int = 0            # procedural draws (``mesh`` None)
     sort_key: tuple = ()
 
     @property
     def instances(self) -> int:
         return int(self.transforms.shape[0])
 
+    def uniform(self, name: str) -> UniformValue:
+        return dict(self.uniforms)[name]
+
+
+NO_INSTANCES = np.zeros((1, 4, 4), np.float32)
+NO_INSTANCES.setflags(write=False)
+NO_BOUNDS = np.zeros((1, 4), np.float32)
+NO_BOUNDS.setflags(write=False)
+
+
+def fullscreen_item(name: str, program: ProgramKey, textures: tuple[TextureBinding, ...] = (),
+                    uniforms: tuple[tuple[str, UniformValue], ...] = (),
+                    state: RenderState | None = None) -> DrawItem:
+    """A full-screen triangle drawn with ``program`` (vertex shader makes the positions)."""
+    return DrawItem(names=(name,), mesh=None, program=program,
+                    state=state or RenderState(depth_test=False, depth_write=False, cull="none"),
+                    transforms=NO_INSTANCES, bounds=NO_BOUNDS, layout=PROCEDURAL_LAYOUT,
+                    textures=textures, uniforms=uniforms, vertex_count=3)
+
+
+@dataclass(frozen=True)
+class TargetDesc:
+    """A render target by description; the executor's pool reuses targets with equal descriptions.
+
+    ``color`` is the colour format (``rgba32f``, ``rgba16f``, ``rgba8``) or None for a
+    depth-only target; ``depth`` is ``depth24``, ``depth32f`` or None; ``sampled_depth`` makes
+    the depth a texture later passes can read (shadow maps), else a renderbuffer. ``kind``
+    ``cube`` has six faces (a pass picks one with ``Pass.face``).
+    """
+
+    width: int
+    height: int
+    color: Literal["rgba32f", "rgba16f", "rgba8"] | None = "rgba32f"
+    depth: Literal["depth24", "depth32f"] | None = "depth24"
+    samples: int = 1
+    kind: Literal["2d", "cube"] = "2d"
+    sampled_depth: bool = False
+
+    def bytes(self) -> int:
+        """GPU memory estimate (for budgets and stats)."""
+        per = {"rgba32f": 16, "rgba16f": 8, "rgba8": 4, None: 0}[self.color] + (4 if self.depth else 0)
+        return self.width * self.height * max(1, self.samples) * per * (6 if self.kind == "cube" else 1)
+
+
+@dataclass(frozen=True)
+class Target:
+    name: str
+    desc: TargetDesc
+
 
 @dataclass(frozen=True, eq=False)
 class Pass:
+    """Draws ``items`` into ``target`` (a cube target's ``face`` 0..5: +X -X +Y -Y +Z -Z).
+
+    ``reads`` names the targets whose attachments its items sample; they must be written by
+    an earlier pass. ``clear_color`` (RGB or RGBA) and ``clear_depth`` clear first when set.
+    ``viewport`` (x, y, width, height, GL convention: from the bottom-left) defaults to the
+    whole target.
+    """
+
     name: str
-    target: str                      # "main" or the name of an offscreen target
-    camera: CameraData
-    lights: LightSet
-    clear_color: Vec3 | None
+    target: str
     items: tuple[DrawItem, ...]
+    data: PassData | None = None
+    reads: tuple[str, ...] = ()
+    clear_color: tuple[float, ...] | None = None
+    clear_depth: float | None = None
+    face: int | None = None
+    viewport: tuple[int, int, int, int] | None = None
+
+    @property
+    def camera(self) -> CameraData:
+        if self.data is None:
+            raise AttributeError(f"pass {self.name!r} has no camera")
+        return self.data.camera
+
+    @property
+    def lights(self) -> LightSet:
+        if self.data is None:
+            raise AttributeError(f"pass {self.name!r} has no lights")
+        return self.data.lights
 
 
 @dataclass(frozen=True)
@@ -139,15 +295,64 @@ class RenderList:
     samples: int
     color_space: str                 # srgb | linear
     passes: tuple[Pass, ...]
+    targets: tuple[Target, ...] = ()
+    output: str = "output"           # the target read back as the frame (8-bit RGB colour)
     culled: tuple[CulledObject, ...] = ()
     time: float = 0.0
     frame: int = 0
     meshes: tuple[str, ...] = field(default=())      # every mesh key used, for prefetch/release
     textures: tuple[str, ...] = field(default=())
 
+    def target(self, name: str) -> TargetDesc:
+        for t in self.targets:
+            if t.name == name:
+                return t.desc
+        raise KeyError(name)
+
+    def pass_named(self, name: str) -> Pass:
+        for p in self.passes:
+            if p.name == name:
+                return p
+        raise KeyError(name)
+
     def drawn_names(self) -> set[str]:
-        return {n for p in self.passes for it in p.items for n in it.names}
+        return {n for p in self.passes if p.data is not None for it in p.items for n in it.names}
 
     @property
     def draw_count(self) -> int:
-        return sum(len(p.items) for p in self.passes)
+        return sum(len(p.items) for p in self.passes if p.data is not None)
+
+
+def graph_problems(rl: RenderList) -> list[str]:
+    """What is wrong with the pass graph (empty when it can run): every target a pass writes
+    or reads is declared, reads come from earlier passes and never from the pass's own target,
+    a cube target's passes name a face, and the output target is written."""
+    problems: list[str] = []
+    declared: dict[str, TargetDesc] = {}
+    for t in rl.targets:
+        if t.name in declared:
+            problems.append(f"target {t.name!r} declared twice")
+        declared[t.name] = t.desc
+    written: set[str] = set()
+    for p in rl.passes:
+        desc = declared.get(p.target)
+        if desc is None:
+            problems.append(f"pass {p.name!r} writes undeclared target {p.target!r}")
+        elif desc.kind == "cube" and (p.face is None or not 0 <= p.face < 6):
+            problems.append(f"pass {p.name!r} writes cube target {p.target!r} without a face 0..5")
+        elif desc.kind != "cube" and p.face is not None:
+            problems.append(f"pass {p.name!r} names a face of 2D target {p.target!r}")
+        sampled = {b.source.target for it in p.items for b in it.textures if isinstance(b.source, TargetRef)}
+        for name in sorted(sampled - set(p.reads)):
+            problems.append(f"pass {p.name!r} samples target {name!r} without listing it in reads")
+        for name in p.reads:
+            if name == p.target:
+                problems.append(f"pass {p.name!r} reads the target it writes ({name!r})")
+            elif name not in declared:
+                problems.append(f"pass {p.name!r} reads undeclared target {name!r}")
+            elif name not in written:
+                problems.append(f"pass {p.name!r} reads target {name!r} before any pass writes it")
+        written.add(p.target)
+    if rl.output not in written:
+        problems.append(f"no pass writes the output target {rl.output!r}")
+    return problems

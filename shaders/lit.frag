@@ -1,5 +1,7 @@
 // Surface fragment shader: per-pixel Blinn/Phong, per-vertex result, or unlit; texture modulates.
 
+#include "include/pass.glsl"
+
 in vec3 v_world;
 in vec3 v_normal;
 in vec2 v_uv;

@@ -1,5 +1,7 @@
 // Surface vertex shader: instanced model matrices; per-vertex lighting when PER_VERTEX is set.
 
+#include "include/pass.glsl"
+
 in vec3 in_position;
 in vec3 in_normal;
 in vec2 in_uv;
@@ -9,7 +11,6 @@ in vec3 in_color;
 in mat4 in_model;          // per instance
 in mat3 in_normal_matrix;  // per instance: inverse-transpose of the model's 3x3
 
-uniform mat4 u_view_projection;
 uniform vec2 u_uv_scale;
 uniform vec2 u_uv_offset;
 uniform vec3 u_mat_ambient;

@@ -166,19 +166,21 @@ def test_scene_variant_is_caught(renderer, base, tmp_path, name):
 # -- renderer-level variants (through the Python API) --------------------------------------
 
 def test_mipmaps_off_is_caught(renderer, base):
+    from ggl_cli.renderlist import TextureRef
     if not TEXTURES:
         pytest.skip(NO_TEXTURES)
     path, _, golden_px = base
 
     def no_mipmaps(rl):
         def fix(item):
-            tex = item.material.texture
-            if tex is None:
-                return item
-            mat = dataclasses.replace(item.material, texture=dataclasses.replace(tex, mipmaps=False))
-            return dataclasses.replace(item, material=mat)
+            def off(b):
+                if not isinstance(b.source, TextureRef):
+                    return b
+                return dataclasses.replace(b, source=dataclasses.replace(b.source, mipmaps=False))
+            return dataclasses.replace(item, textures=tuple(off(b) for b in item.textures))
         edited = map_items(rl, fix)
-        assert any(it.material.texture is not None for p in edited.passes for it in p.items)
+        assert any(isinstance(b.source, TextureRef) and not b.source.mipmaps
+                   for p in edited.passes for it in p.items for b in it.textures)
         return edited
 
     assert_caught(render_api(renderer, path, no_mipmaps), golden_px, "mipmaps off")

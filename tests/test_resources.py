@@ -36,7 +36,7 @@ def test_one_gpu_copy_per_mesh_and_release_on_switch(tmp_path):
         assert meshes.keys() == ["builtin:cube"]
         executor = r.executor
     assert executor.resources.live_count() == 0
-    assert executor._target is None
+    assert len(executor.targets) == 0              # render targets released too
     executor.release()                            # idempotent
 
 

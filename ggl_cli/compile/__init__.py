@@ -1,3 +1,5 @@
-"""Scene + assets -> RenderList: transforms, camera, lights, materials, culling, batching."""
+"""Scene + assets -> RenderList, in stages (``frame.py``): collect, evaluate at time t, produce
+(objects, ground), cull, batch, build passes."""
 
+from .evaluate import evaluate  # noqa: F401
 from .frame import compile_frame  # noqa: F401

@@ -73,3 +73,42 @@ def orthographic(height: float, aspect: float, near: float, far: float) -> np.nd
 def normal_matrix(model: np.ndarray) -> np.ndarray:
     """Inverse-transpose of the upper 3x3 (for non-uniform scale)."""
     return np.linalg.inv(model[..., :3, :3]).swapaxes(-1, -2)
+
+
+def world_matrices(position: np.ndarray, rotation: np.ndarray, scale: np.ndarray,
+                   parents: np.ndarray) -> np.ndarray:
+    """parent * child model matrices of ``n`` rows in pre-order (``parents[i] < i``, -1 for a root),
+    from (n, 3) positions, Euler degrees (R = Rz Ry Rx) and scales; vectorised per tree level."""
+    n = len(position)
+    if n == 0:
+        return np.zeros((0, 4, 4))
+    rot = np.radians(rotation)
+    cx, sx = np.cos(rot[:, 0]), np.sin(rot[:, 0])
+    cy, sy = np.cos(rot[:, 1]), np.sin(rot[:, 1])
+    cz, sz = np.cos(rot[:, 2]), np.sin(rot[:, 2])
+    # R = Rz @ Ry @ Rx, written out
+    R = np.empty((n, 3, 3))
+    R[:, 0, 0] = cz * cy
+    R[:, 0, 1] = cz * sy * sx - sz * cx
+    R[:, 0, 2] = cz * sy * cx + sz * sx
+    R[:, 1, 0] = sz * cy
+    R[:, 1, 1] = sz * sy * sx + cz * cx
+    R[:, 1, 2] = sz * sy * cx - cz * sx
+    R[:, 2, 0] = -sy
+    R[:, 2, 1] = cy * sx
+    R[:, 2, 2] = cy * cx
+    local = np.zeros((n, 4, 4))
+    local[:, :3, :3] = R * scale[:, None, :]
+    local[:, :3, 3] = position
+    local[:, 3, 3] = 1.0
+    if (parents < 0).all():
+        return local
+    world = local.copy()
+    depth = np.zeros(n, np.int64)
+    for i in range(n):
+        if parents[i] >= 0:
+            depth[i] = depth[parents[i]] + 1
+    for d in range(1, int(depth.max()) + 1):
+        idx = np.nonzero(depth == d)[0]
+        world[idx] = world[parents[idx]] @ local[idx]
+    return world

@@ -1,27 +1,39 @@
 """Run a RenderList on the GPU and read back the frame.
 
-The executor owns the context and every GPU object (through :class:`ResourceManager`).
-Per frame it acquires the programs, meshes and textures the list names, draws each pass
-into its target with the state applier, resolves MSAA and encodes linear colour to 8 bits in one pass
-(sRGB curve or plain clamp), reads back, then releases what the previous frame used, so
-resources shared by consecutive frames stay resident and the rest are freed.
+The executor owns the context and every GPU object (through :class:`ResourceManager` and
+the :class:`TargetPool`). Per frame it checks the pass graph, acquires one target per
+declared description, then walks the passes in order: bind the pass's target, clear, upload
+the pass's :class:`~ggl_cli.renderlist.PassData` once into the ``PassData`` uniform block,
+and draw each item with its program, vertex layout, texture slots, own uniforms and render
+state. The target named ``output`` is read back. What the previous frame used but this one
+does not (programs, meshes, textures, targets) is released afterwards, so resources shared
+by consecutive frames stay resident and the rest are freed.
+
+Strict mode (``strict=True``; the default when ``GGL_STRICT_GPU=1`` is set, as the test
+suite and ``--debug`` do) makes a uniform, texture slot or vertex attribute that a
+program does not declare an error instead of a silent skip.
 """
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import OptionError
-from ..renderlist import DrawItem, Pass, ProgramKey, RenderList, RenderState
+from ..errors import OptionError, RenderFailure
+from ..renderlist import DrawItem, Pass, RenderList, TargetRef, TextureRef, graph_problems
+from . import passdata, shader_source
 from .context import create_context, gpu_info, output_limit_problems
 from .resources import ResourceManager
 from .state import StateApplier
-from .targets import MainTarget
+from .targets import GpuTarget, TargetPool
 
-_LIGHT_KIND = {"directional": 1, "point": 2, "spot": 3}
-FULLSCREEN_STATE = RenderState(depth_test=False, depth_write=False, cull_back=False)
+STRICT_ENV = "GGL_STRICT_GPU"
+
+
+def strict_default() -> bool:
+    return os.environ.get(STRICT_ENV, "") not in ("", "0")
 
 
 @dataclass
@@ -30,10 +42,12 @@ class FrameStats:
     instances: int = 0
     triangles: int = 0
     culled: int = 0
+    passes: int = 0
     uploads: dict = field(default_factory=dict)    # kind -> count created this frame
     reuses: dict = field(default_factory=dict)
     releases: dict = field(default_factory=dict)
     resident: dict = field(default_factory=dict)
+    targets: dict = field(default_factory=dict)    # created, reused, released this frame; resident
 
 
 @dataclass(eq=False)
@@ -46,16 +60,17 @@ class Frame:
 
 
 class Executor:
-    def __init__(self, library, ctx=None, backend: str | None = None):
+    def __init__(self, library, ctx=None, backend: str | None = None, strict: bool | None = None):
         self.ctx = ctx if ctx is not None else create_context(backend)
         self._owns_ctx = ctx is None
         self.info = gpu_info(self.ctx, backend or "egl")
         self.library = library
+        self.strict = strict_default() if strict is None else strict
         self.resources = ResourceManager(self.ctx, anisotropy=min(16.0, self.info.max_anisotropy or 16.0))
+        self.targets = TargetPool(self.ctx)
         self.state = StateApplier(self.ctx)
-        self._target: MainTarget | None = None
+        self._pass_block = None                         # the PassData uniform buffer
         self._held: list[tuple[str, object]] = []      # what the last frame acquired
-        self._encode: dict[str, object] = {}
         self._released = False
 
     # -- lifecycle -------------------------------------------------------------------------
@@ -77,41 +92,43 @@ class Executor:
     def _release_all(self) -> None:
         self._release_held(self._held)
         self._held = []
-        for key in list(self._encode):
-            self.resources.programs.release(self._encode.pop(key)[0])
         self.resources.release()
-        if self._target is not None:
-            self._target.release()
-            self._target = None
+        self.targets.release()
+        if self._pass_block is not None:
+            self._pass_block.release()
+            self._pass_block = None
 
     def _release_held(self, held) -> None:
         for kind, key in held:
             getattr(self.resources, kind).release(key)
 
     # -- frame -----------------------------------------------------------------------------
-    def _check_limits(self, rl: RenderList) -> None:
+    def _check(self, rl: RenderList) -> None:
         problems = output_limit_problems(rl.width, rl.height, rl.samples, self.info)
         if problems:
             raise OptionError("; ".join(f"output.{key}: {msg}" for key, msg in problems))
+        problems = graph_problems(rl)
+        if problems:
+            raise RenderFailure("render list: " + "; ".join(problems))
 
-    def _target_for(self, rl: RenderList) -> MainTarget:
-        t = self._target
-        if t is None or (t.width, t.height, t.samples) != (rl.width, rl.height, rl.samples):
-            if t is not None:
-                t.release()
+    def _acquire_targets(self, rl: RenderList) -> dict[str, GpuTarget]:
+        out = {}
+        for t in rl.targets:
+            d = t.desc
             try:
-                self._target = MainTarget.create(self.ctx, rl.width, rl.height, rl.samples)
+                out[t.name] = self.targets.acquire(d)
+            except RenderFailure:
+                raise
             except Exception as exc:
-                self._target = None
-                raise OptionError(f"this GL implementation cannot create a {rl.width}x{rl.height} "
-                                  f"render target with {rl.samples} sample(s) ({exc}): lower the size "
+                raise OptionError(f"this GL implementation cannot create a {d.width}x{d.height} "
+                                  f"render target with {d.samples} sample(s) ({exc}): lower the size "
                                   f"or samples") from None
-        return self._target
+        return out
 
     def execute(self, rl: RenderList) -> Frame:
         """Draw ``rl`` and read it back. Makes this executor's context current first (and
         leaves it current), so several executors (renderers) can live in one process."""
-        self._check_limits(rl)
+        self._check(rl)
         self.make_current()
         return self._execute(rl)
 
@@ -119,67 +136,109 @@ class Executor:
         self.ctx.__enter__()      # moderngl/glcontext: eglMakeCurrent on this context
 
     def _execute(self, rl: RenderList) -> Frame:
-        before = {k: (c.counters.uploads, c.counters.reuses) for k, c in self.resources.caches().items()}
-        rel_before = {k: c.counters.releases for k, c in self.resources.caches().items()}
+        caches = self.resources.caches()
+        before = {k: (c.counters.uploads, c.counters.reuses, c.counters.releases) for k, c in caches.items()}
+        pool = self.targets.stats
+        pool_before = (pool.created, pool.reused, pool.released)
         held: list[tuple[str, object]] = []
-        stats = FrameStats(culled=len(rl.culled))
-        target = self._target_for(rl)
+        stats = FrameStats(culled=len(rl.culled), passes=len(rl.passes))
         try:
+            targets = self._acquire_targets(rl)
             for p in rl.passes:
-                self._draw_pass(p, target, held, stats)
-            pixels = self._encode_and_read(target, rl.color_space)
+                self._run_pass(p, targets, held, stats)
+            pixels = self._read(targets[rl.output])
         except Exception:
             self._release_held(held)
             raise
+        finally:
+            self.targets.end_frame()
         # keep what this frame uses, free what only the previous one used
         self._release_held(self._held)
         self._held = held
-        for k, c in self.resources.caches().items():
+        for k, c in caches.items():
             stats.uploads[k] = c.counters.uploads - before[k][0]
             stats.reuses[k] = c.counters.reuses - before[k][1]
-            stats.releases[k] = c.counters.releases - rel_before[k]
+            stats.releases[k] = c.counters.releases - before[k][2]
             stats.resident[k] = len(c)
+        stats.targets = {"created": pool.created - pool_before[0], "reused": pool.reused - pool_before[1],
+                         "released": pool.released - pool_before[2], "resident": len(self.targets)}
         return Frame(pixels=pixels, stats=stats, frame=rl.frame)
 
-    def _draw_pass(self, p: Pass, target: MainTarget, held: list, stats: FrameStats) -> None:
-        ctx = self.ctx
-        self.state.bind(target.fbo)
-        ctx.viewport = (0, 0, target.width, target.height)
-        if p.clear_color is not None:
-            target.fbo.clear(*p.clear_color, 1.0, depth=1.0)
-        vp = p.camera.view_projection
-        light_uniforms = _light_uniforms(p)
-        for item in p.items:
-            self._draw_item(item, vp, p, light_uniforms, held, stats)
+    def _upload_pass_data(self, p: Pass) -> None:
+        if p.data is None:
+            return
+        data = passdata.pack(p.data)
+        if self._pass_block is None:
+            self._pass_block = self.ctx.buffer(reserve=passdata.SIZE)
+        self._pass_block.write(data)
+        self._pass_block.bind_to_uniform_block(passdata.BINDING)
 
-    def _draw_item(self, item: DrawItem, vp: np.ndarray, p: Pass, light_uniforms: dict,
-                   held: list, stats: FrameStats) -> None:
+    def _run_pass(self, p: Pass, targets: dict[str, GpuTarget], held: list, stats: FrameStats) -> None:
+        target = targets[p.target]
+        fbo = target.fbo
+        self.state.bind(fbo)
+        self.ctx.viewport = p.viewport or (0, 0, target.desc.width, target.desc.height)
+        if p.clear_color is not None or p.clear_depth is not None:
+            fbo.depth_mask = True                      # glClear honours the write masks
+            if fbo.color_attachments:
+                fbo.color_mask = (True,) * 4
+            rgba = tuple(p.clear_color or (0.0, 0.0, 0.0)) + (1.0,) * (4 - len(p.clear_color or (0, 0, 0)))
+            fbo.clear(*rgba, depth=1.0 if p.clear_depth is None else p.clear_depth)
+        self._upload_pass_data(p)
+        for item in p.items:
+            self._draw_item(item, targets, held, stats)
+        target.finish_face(p.face)
+
+    def _check_names(self, item: DrawItem) -> None:
+        key = item.program
+        declared = shader_source.declared_uniforms(key.shader, key.defines)
+        names = [n for n, _ in item.uniforms] + [t.uniform for t in item.textures]
+        missing = [n for n in names if n not in declared]
+        inputs = shader_source.declared_inputs(key.shader, key.defines)
+        missing += [f"attribute {n}" for n, _ in item.layout.vertex + item.layout.instance if n not in inputs]
+        slots = [t.slot for t in item.textures]
+        if len(set(slots)) != len(slots):
+            missing.append(f"texture slots used twice: {slots}")
+        if missing:
+            raise RenderFailure(f"shaders/{key.shader}.vert|frag {dict(key.defines)}: draw item "
+                                f"{item.names[0]!r} sets {', '.join(missing)}, which the program does not declare")
+
+    def _draw_item(self, item: DrawItem, targets: dict[str, GpuTarget], held: list, stats: FrameStats) -> None:
+        import moderngl
         ctx = self.ctx
         res = self.resources
+        if self.strict:
+            self._check_names(item)
         program = res.programs.acquire(item.program)
         held.append(("programs", item.program))
-        mesh = res.meshes.acquire(item.mesh.key, lambda: self.library.mesh(item.mesh.key))
-        held.append(("meshes", item.mesh.key))
-        tex_ref = item.material.texture
-        if tex_ref is not None:
-            texture = res.textures.acquire(tex_ref, lambda: self.library.image(tex_ref.key))
-            held.append(("textures", tex_ref))
-            texture.use(0)
-            _set(program, "u_texture", 0)
-
-        mat = item.material
-        uniforms = {
-            "u_view_projection": vp.T.tobytes(),
-            "u_eye": p.camera.eye,
-            "u_mat_ambient": mat.ambient, "u_mat_diffuse": mat.diffuse, "u_mat_specular": mat.specular,
-            "u_mat_shininess": mat.shininess, "u_mat_emissive": mat.emissive,
-            "u_uv_scale": mat.uv_scale, "u_uv_offset": mat.uv_offset,
-        }
-        for name, value in uniforms.items():
-            _set(program, name, value)
-        for name, value in light_uniforms.items():
+        for binding in item.textures:
+            src = binding.source
+            if isinstance(src, TextureRef):
+                texture = res.textures.acquire(src, lambda key=src.key: self.library.image(key))
+                held.append(("textures", src))
+            else:
+                texture = targets[src.target].texture(src.attachment)
+            texture.use(binding.slot)
+            _set(program, binding.uniform, binding.slot)
+        for name, value in item.uniforms:
             _set(program, name, value)
 
+        if item.mesh is None:                      # procedural: the vertex shader makes the vertices
+            vao = ctx.vertex_array(program, [])
+            try:
+                self.state.apply(item.state)
+                vao.render(moderngl.TRIANGLES, vertices=item.vertex_count)
+            finally:
+                vao.release()
+            return
+
+        mesh_key = item.mesh.key
+        mesh = res.meshes.acquire(mesh_key, lambda: self.library.mesh(mesh_key))
+        held.append(("meshes", mesh_key))
+        layout = item.layout
+        if sum(n for _, n in layout.vertex) != mesh.components:
+            raise RenderFailure(f"mesh {mesh_key}: vertex layout {layout.vertex} does not match its "
+                                f"{mesh.components} floats per vertex")
         models = item.transforms.astype(np.float64)
         normals = np.linalg.inv(models[:, :3, :3]).swapaxes(1, 2)     # inverse-transpose
         inst = np.concatenate([models.transpose(0, 2, 1).reshape(-1, 16),
@@ -187,9 +246,8 @@ class Executor:
         inst_buf = ctx.buffer(inst.tobytes())
         vao = None
         try:
-            vfmt, vattrs = _format(program, [("in_position", 3), ("in_normal", 3), ("in_uv", 2)]
-                                   + ([("in_color", 3)] if mesh.has_colors else []))
-            ifmt, iattrs = _format(program, [("in_model", 16), ("in_normal_matrix", 9)])
+            vfmt, vattrs = _format(program, list(layout.vertex))
+            ifmt, iattrs = _format(program, list(layout.instance))
             content = [(mesh.vbo, vfmt, *vattrs), (inst_buf, ifmt + " /i", *iattrs)]
             vao = ctx.vertex_array(program, content, index_buffer=mesh.ibo, index_element_size=4)
             self.state.apply(item.state)
@@ -203,29 +261,17 @@ class Executor:
         stats.instances += item.instances
         stats.triangles += count * item.instances
 
-    def _encode_and_read(self, target: MainTarget, color_space: str) -> np.ndarray:
-        ctx = self.ctx
-        defines = target.encode_defines() + ((("SRGB", "1"),) if color_space == "srgb" else ())
-        key = ProgramKey("encode", defines)
-        if key not in self._encode:
-            self._encode[key] = (key, self.resources.programs.acquire(key))
-        program = self._encode[key][1]
-        import moderngl
-        self.state.bind(target.output_fbo)
-        self.state.apply(FULLSCREEN_STATE)
-        target.color.use(0)
-        _set(program, "u_source", 0)
-        vao = ctx.vertex_array(program, [])
-        try:
-            vao.render(moderngl.TRIANGLES, vertices=3)
-        finally:
-            vao.release()
-        data = target.output_fbo.read(components=3, alignment=1)
-        img = np.frombuffer(data, np.uint8).reshape(target.height, target.width, 3)
+    def _read(self, target: GpuTarget) -> np.ndarray:
+        d = target.desc
+        if d.color != "rgba8" or d.samples > 1 or d.kind != "2d":
+            raise RenderFailure(f"the output target must be a single-sample 2D rgba8 target, got {d}")
+        data = target.fbo.read(components=3, alignment=1)
+        img = np.frombuffer(data, np.uint8).reshape(d.height, d.width, 3)
         return np.ascontiguousarray(img[::-1])
 
 
 def _set(program, name: str, value) -> None:
+    """Set a uniform if the linked program kept it (the GL drops unused ones)."""
     if name not in program:
         return
     u = program[name]
@@ -245,29 +291,3 @@ def _format(program, attrs: list[tuple[str, int]]) -> tuple[str, list[str]]:
         else:
             parts.append(f"{4 * n}x")
     return " ".join(parts), names
-
-
-def _light_uniforms(p: Pass) -> dict:
-    from ..schema.models import MAX_LIGHTS
-    lights = p.lights.lights
-    n = MAX_LIGHTS
-
-    def arr(values, width):
-        a = np.zeros((n, width), np.float32)
-        if values:
-            a[: len(values)] = values
-        return a.tobytes()
-
-    types = np.zeros(n, np.int32)
-    types[: len(lights)] = [_LIGHT_KIND[lt.kind] for lt in lights]
-    return {
-        "u_light_count": len(lights),
-        "u_light_type": types.tobytes(),
-        "u_light_position": arr([lt.position for lt in lights], 3),
-        "u_light_direction": arr([lt.direction for lt in lights], 3),
-        "u_light_color": arr([lt.color for lt in lights], 3),
-        "u_light_ambient": arr([lt.ambient for lt in lights], 3),
-        "u_light_attenuation": arr([lt.attenuation for lt in lights], 3),
-        "u_light_cone": arr([(lt.cos_outer, lt.cos_inner, lt.exponent) for lt in lights], 3),
-        "u_ambient": p.lights.ambient,
-    }

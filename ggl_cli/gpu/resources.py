@@ -9,7 +9,7 @@ import numpy as np
 
 from ..errors import RenderFailure
 from ..renderlist import ProgramKey, TextureRef
-from . import shader_source
+from . import passdata, shader_source
 from .refcache import RefCache
 
 GL_SRGB8_ALPHA8 = 0x8C43
@@ -22,6 +22,7 @@ class GpuMesh:
     ibo: object
     has_colors: bool
     triangles: int
+    components: int          # floats per vertex in ``vbo`` (position, normal, uv[, colour])
 
     def release(self) -> None:
         for buf in (self.vbo, self.ibo):
@@ -44,12 +45,20 @@ class ProgramManager:
     def acquire(self, key: ProgramKey):
         def create():
             try:
-                return self.ctx.program(vertex_shader=shader_source.source(f"{key.shader}.vert", key.defines),
-                                        fragment_shader=shader_source.source(f"{key.shader}.frag", key.defines))
+                program = self.ctx.program(vertex_shader=shader_source.source(f"{key.shader}.vert", key.defines),
+                                           fragment_shader=shader_source.source(f"{key.shader}.frag", key.defines))
             except Exception as exc:
                 if isinstance(exc, RenderFailure):
                     raise
                 raise _program_error(key, exc) from None
+            if passdata.BLOCK in program:           # the per-pass block: check its layout, bind it
+                block = program[passdata.BLOCK]
+                if block.size != passdata.SIZE:
+                    program.release()
+                    raise RenderFailure(f"shaders/{key.shader}.vert|frag: uniform block {passdata.BLOCK} is "
+                                        f"{block.size} bytes, gpu/passdata.py packs {passdata.SIZE}")
+                block.binding = passdata.BINDING
+            return program
         return self.cache.acquire(key, create)
 
     def release(self, key: ProgramKey) -> None:
@@ -70,7 +79,7 @@ class MeshManager:
             interleaved = np.ascontiguousarray(np.concatenate(cols, axis=1), dtype=np.float32)
             vbo = self.ctx.buffer(interleaved.tobytes())
             ibo = self.ctx.buffer(np.ascontiguousarray(data.indices, np.uint32).tobytes())
-            return GpuMesh(vbo, ibo, data.colors is not None, data.triangle_count)
+            return GpuMesh(vbo, ibo, data.colors is not None, data.triangle_count, int(interleaved.shape[1]))
         return self.cache.acquire(key, create)
 
     def release(self, key: str) -> None:

@@ -1,8 +1,11 @@
-"""The one place that applies fixed-function GL state (depth, culling, blending) for a draw."""
+"""The one place that applies fixed-function GL state for a draw: depth test, function and
+writes, face culling, blending, colour writes and polygon offset (a :class:`RenderState`)."""
 
 from __future__ import annotations
 
 from ..renderlist import RenderState
+
+_DEPTH_FUNC = {"<": "<", "<=": "<=", "==": "==", ">=": ">=", ">": ">", "!=": "!=", "never": "0", "always": "1"}
 
 
 class StateApplier:
@@ -14,7 +17,7 @@ class StateApplier:
         self.framebuffer = None
 
     def bind(self, framebuffer) -> None:
-        """Make ``framebuffer`` the draw target (depth writes are framebuffer state in moderngl)."""
+        """Make ``framebuffer`` the draw target (depth and colour masks are framebuffer state in moderngl)."""
         framebuffer.use()
         self.framebuffer = framebuffer
         self.current = None
@@ -23,20 +26,31 @@ class StateApplier:
         if state == self.current:
             return
         import moderngl
+        ctx = self.ctx
         flags = 0
         if state.depth_test:
             flags |= moderngl.DEPTH_TEST
-        if state.cull_back:
+        if state.cull != "none":
             flags |= moderngl.CULL_FACE
-        if state.blend:
+        if state.blend != "none":
             flags |= moderngl.BLEND
-        self.ctx.enable_only(flags)
-        if state.cull_back:
-            self.ctx.cull_face = "back"
+        ctx.enable_only(flags)
+        if state.depth_test:
+            ctx.depth_func = _DEPTH_FUNC[state.depth_func]
+        if state.cull != "none":
+            ctx.cull_face = state.cull
         if self.framebuffer is not None:
             self.framebuffer.depth_mask = state.depth_write
-        if state.blend:
-            self.ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
+            if self.framebuffer.color_attachments:
+                self.framebuffer.color_mask = (state.color_write,) * 4
+        if state.blend != "none":
+            ctx.blend_equation = moderngl.FUNC_ADD
+            ctx.blend_func = {
+                "alpha": (moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA),
+                "premultiplied": (moderngl.ONE, moderngl.ONE_MINUS_SRC_ALPHA),
+                "additive": (moderngl.SRC_ALPHA, moderngl.ONE),
+            }[state.blend]
+        ctx.polygon_offset = state.polygon_offset
         self.current = state
 
     def reset(self) -> None:

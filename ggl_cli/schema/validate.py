@@ -10,7 +10,7 @@ from __future__ import annotations
 import difflib
 import re
 import typing
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -30,6 +30,9 @@ class ParsedScene:
     path: Path          # the scene file
     marks: Marks
     text: str
+    #: Values derived from the scene once and reused by every frame compiled from it (the
+    #: compile stages' time-independent work, see ``compile/evaluate.py``); never compared.
+    memo: dict = field(default_factory=dict, compare=False, repr=False)
 
     @property
     def base_dir(self) -> Path:

@@ -1,16 +1,5 @@
 // Lighting of CONTRACT.md: ambient, directional, point and spot lights; Blinn or Phong specular.
-// Needs MAX_LIGHTS and one of SPECULAR_BLINN / SPECULAR_PHONG defined.
-
-uniform int u_light_count;
-uniform int u_light_type[MAX_LIGHTS];         // 1 directional, 2 point, 3 spot
-uniform vec3 u_light_position[MAX_LIGHTS];
-uniform vec3 u_light_direction[MAX_LIGHTS];   // unit, the way the light travels
-uniform vec3 u_light_color[MAX_LIGHTS];       // colour * intensity
-uniform vec3 u_light_ambient[MAX_LIGHTS];
-uniform vec3 u_light_attenuation[MAX_LIGHTS]; // constant, linear, quadratic
-uniform vec3 u_light_cone[MAX_LIGHTS];        // cos(outer/2), cos(inner/2), exponent
-uniform vec3 u_ambient;                       // sum of ambient lights
-uniform vec3 u_eye;
+// Needs include/pass.glsl (the lights and the eye) and one of SPECULAR_BLINN / SPECULAR_PHONG defined.
 
 uniform vec3 u_mat_specular;
 uniform float u_mat_shininess;

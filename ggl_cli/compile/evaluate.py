@@ -1,0 +1,125 @@
+"""Stages 1 and 2 of compiling: collect the scene's structure once, evaluate it at a time ``t``.
+
+``collect(parsed)`` flattens the object tree into columns (:class:`ObjectTable`: names,
+parents, mesh/material/shading keys and the TRS values as numpy arrays). It reads every
+pydantic object once per parsed scene and is memoised on it, so compiling many frames of a
+scene does not walk the models again.
+
+``evaluate(parsed, t)`` returns an :class:`Instant`: the resolved, time-independent
+description of the scene at one instant (camera, lights, materials, ground and the object
+table's values). It is the one place where time enters compiling: today no value depends
+on ``t``; animation tracks and camera rigs only have to supply values here. Nothing reads a
+clock, so any frame can be compiled alone.
+"""
+
+from __future__ import annotations
+
+import operator
+from dataclasses import dataclass
+from itertools import chain
+from typing import Mapping
+
+import numpy as np
+
+from ..schema import models as m
+from ..schema.validate import ParsedScene
+
+
+@dataclass(frozen=True, eq=False)
+class ObjectTable:
+    """The object tree flattened in pre-order (a parent always precedes its children)."""
+
+    names: tuple[str, ...]
+    parents: np.ndarray              # (n,) int64, -1 for a root
+    kinds: tuple[tuple, ...]         # (mesh, material, shading) per object: what decides how it is drawn
+    objects: tuple[m.SceneObject, ...]
+    kind_keys: tuple[tuple, ...]     # the distinct kinds, in order of first use
+    kind_objects: tuple[m.SceneObject, ...]   # an object of each distinct kind (the last one)
+    kind_index: np.ndarray           # (n,) int64: each object's index into kind_keys
+    position: np.ndarray             # (n, 3) float64
+    rotation: np.ndarray             # (n, 3) float64, Euler degrees (R = Rz Ry Rx)
+    scale: np.ndarray                # (n, 3) float64
+
+    def __len__(self) -> int:
+        return len(self.names)
+
+
+@dataclass(frozen=True, eq=False)
+class Instant:
+    """The scene at one instant: plain values, nothing left to evaluate."""
+
+    time: float
+    frame: int
+    output: m.Output
+    camera: m.Camera
+    lights: tuple
+    materials: Mapping[str, m.Material]
+    ground: m.Ground | None
+    objects: ObjectTable
+
+
+def _flatten(objects) -> tuple[list[str], list[int], list]:
+    if not any(o.children for o in objects):      # flat scenes: no walk needed
+        return [o.name or f"object{i + 1}" for i, o in enumerate(objects)], [-1] * len(objects), list(objects)
+    names: list[str] = []
+    parents: list[int] = []
+    objs: list = []
+    counter = 0
+
+    def walk(children, parent: int) -> None:
+        nonlocal counter
+        for obj in children:
+            counter += 1
+            names.append(obj.name or f"object{counter}")
+            parents.append(parent)
+            objs.append(obj)
+            if obj.children:
+                walk(obj.children, len(objs) - 1)
+
+    walk(objects, -1)
+    return names, parents, objs
+
+
+def _table(scene: m.Scene) -> ObjectTable:
+    names, parents, objs = _flatten(scene.objects)
+    n = len(objs)
+    pos = np.fromiter(chain.from_iterable(o.position for o in objs), np.float64, 3 * n).reshape(n, 3)
+    rot = np.fromiter(chain.from_iterable(o.rotation for o in objs), np.float64, 3 * n).reshape(n, 3)
+    scales = [o.scale for o in objs]
+    try:                                   # all uniform: one number each
+        scl = np.repeat(np.fromiter(scales, np.float64, n)[:, None], 3, axis=1)
+    except (TypeError, ValueError):        # some [x, y, z]
+        scl = np.array([(v,) * 3 if isinstance(v, (int, float)) else v for v in scales], np.float64).reshape(n, 3)
+    kinds = tuple(map(operator.attrgetter("mesh", "material", "shading"), objs))
+    representative = dict(zip(kinds, objs))
+    index = {k: i for i, k in enumerate(representative)}
+    kind_index = np.fromiter(map(index.__getitem__, kinds), np.int64, n)
+    for a in (pos, rot, scl, kind_index):
+        a.setflags(write=False)
+    return ObjectTable(names=tuple(names), parents=np.asarray(parents, np.int64), kinds=kinds,
+                       objects=tuple(objs), kind_keys=tuple(representative),
+                       kind_objects=tuple(representative.values()), kind_index=kind_index,
+                       position=pos, rotation=rot, scale=scl)
+
+
+def collect(parsed: ParsedScene) -> ObjectTable:
+    """The scene's object table, built once per parsed scene."""
+    table = parsed.memo.get("objects")
+    if table is None:
+        table = parsed.memo["objects"] = _table(parsed.scene)
+    return table
+
+
+def frame_time(scene: m.Scene, frame: int) -> float:
+    """The time of frame ``frame``: ``frame / fps`` (contract), 24 fps without ``animation``."""
+    fps = scene.animation.fps if scene.animation else 24.0
+    return frame / fps
+
+
+def evaluate(parsed: ParsedScene, t: float, frame: int = 0) -> Instant:
+    """The scene at time ``t`` (seconds)."""
+    scene = parsed.scene
+    table = collect(parsed)
+    return Instant(time=t, frame=frame, output=scene.output, camera=scene.camera, lights=tuple(scene.lights),
+                   materials=scene.materials, ground=scene.ground, objects=table)
+

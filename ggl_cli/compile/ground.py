@@ -1,0 +1,27 @@
+"""Producer: the ground, one flat plane at y = 0 (normal +Y) of edge ``size``, centred on the
+origin, double-sided, textured ``texture_repeat`` times per edge."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..renderlist import MESH_LAYOUT, MeshRef, RenderState
+from . import transforms as tf
+from .builder import DrawKind, FrameBuilder
+from .materials import surface_program
+
+PLANE = "builtin:plane"
+
+
+def produce(b: FrameBuilder) -> None:
+    g = b.instant.ground
+    if g is None:
+        return
+    params = b.materials.scene(g.material, uv_scale=(g.texture_repeat, g.texture_repeat))
+    b.library.mesh(PLANE)
+    kind = b.add_kind((DrawKind(MeshRef(PLANE, 0, 2), surface_program(g.shading, params.texture is not None, False),
+                                params, RenderState(cull="none"), MESH_LAYOUT),))
+    b.add_rows(["ground"], tf.scaling((g.size, 1.0, g.size))[None],
+               np.array([[0.0, 0.0, 0.0, g.size * math.sqrt(0.5)]]), np.array([kind]))

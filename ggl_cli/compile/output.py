@@ -1,0 +1,39 @@
+"""Stage 5, building passes: the main colour pass into ``main`` (linear RGBA32F with the
+output's MSAA samples and a depth buffer), then the output pass, a full-screen triangle that
+resolves MSAA in linear light and encodes to 8 bits (sRGB curve or plain clamp) into
+``output``, the target read back. Passes that producers add run before the main pass."""
+
+from __future__ import annotations
+
+from ..renderlist import (DrawItem, Pass, PassData, ProgramKey, RenderList, Target, TargetDesc, TargetRef,
+                          TextureBinding, fullscreen_item)
+from .builder import FrameBuilder
+from .lights import light_set
+
+MAIN = "main"
+OUTPUT = "output"
+
+
+def encode_program(samples: int, color_space: str) -> ProgramKey:
+    defines = ((("SAMPLES", str(samples)),) if samples > 1 else ()) + ((("SRGB", "1"),) if color_space == "srgb" else ())
+    return ProgramKey("encode", defines)
+
+
+def build(b: FrameBuilder, items: list[DrawItem], culled: tuple) -> RenderList:
+    inst = b.instant
+    out = inst.output
+    targets = [Target(MAIN, TargetDesc(out.width, out.height, color="rgba32f", depth="depth24", samples=out.samples)),
+               Target(OUTPUT, TargetDesc(out.width, out.height, color="rgba8", depth=None))]
+    all_items = tuple(items) + tuple(b.items)
+    main = Pass(name="main", target=MAIN, items=all_items,
+                data=PassData(camera=b.camera, lights=light_set(inst.lights), time=inst.time),
+                clear_color=tuple(out.background), clear_depth=1.0)
+    encode = Pass(name="output", target=OUTPUT, reads=(MAIN,),
+                  items=(fullscreen_item("output", encode_program(out.samples, out.color_space),
+                                         textures=(TextureBinding(0, "u_source", TargetRef(MAIN)),)),))
+    meshes = {it.mesh.key for it in all_items if it.mesh is not None} | b.meshes
+    textures = {t.source.key for it in all_items for t in it.textures if not isinstance(t.source, TargetRef)}
+    return RenderList(width=out.width, height=out.height, samples=out.samples, color_space=out.color_space,
+                      passes=(*b.passes_before, main, encode), targets=(*b.targets, *targets), output=OUTPUT,
+                      culled=culled, time=inst.time, frame=inst.frame,
+                      meshes=tuple(sorted(meshes)), textures=tuple(sorted(textures)))

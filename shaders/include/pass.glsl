@@ -1,0 +1,18 @@
+// Per-pass data, uploaded once per pass (ggl_cli/gpu/passdata.py packs it, std140; keep the two
+// in the same order). Needs MAX_LIGHTS defined.
+layout(std140) uniform PassData {
+    mat4 u_view_projection;
+    mat4 u_view;
+    mat4 u_projection;
+    vec3 u_eye;
+    float u_time;                               // seconds (frame / fps)
+    vec3 u_ambient;                             // sum of ambient lights
+    int u_light_count;
+    int u_light_type[MAX_LIGHTS];               // 1 directional, 2 point, 3 spot
+    vec3 u_light_position[MAX_LIGHTS];
+    vec3 u_light_direction[MAX_LIGHTS];         // unit, the way the light travels
+    vec3 u_light_color[MAX_LIGHTS];             // colour * intensity
+    vec3 u_light_ambient[MAX_LIGHTS];
+    vec3 u_light_attenuation[MAX_LIGHTS];       // constant, linear, quadratic
+    vec3 u_light_cone[MAX_LIGHTS];              // cos(outer/2), cos(inner/2), exponent
+};
