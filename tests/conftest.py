@@ -1,6 +1,6 @@
 """Shared fixtures: one warm Renderer per test session, scene-dict rendering, asset paths,
-and the outside tools some tests need (Chromium, Xvfb): missing ones fail under CI=true and
-skip elsewhere."""
+the project's own golden check (:func:`assert_matches_golden`), and the outside tools some
+tests need (Chromium, Xvfb): missing ones fail under CI=true and skip elsewhere."""
 
 from __future__ import annotations
 
@@ -16,6 +16,13 @@ import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 SHARED_ASSETS = ROOT.parent / "shared" / "assets"
+# strict GPU checks in every render of the suite (and the ggl processes it starts): a uniform,
+# texture slot or vertex attribute that a program does not declare is an error
+os.environ.setdefault("GGL_STRICT_GPU", "1")
+#: The project's goldens (tests/goldens/<name>.png) and where failing checks leave their
+#: images (tests/_failures/<name>.new.png, .diff.png, .mask.png; git-ignored).
+GOLDENS = Path(__file__).resolve().parent / "goldens"
+FAILURES = Path(__file__).resolve().parent / "_failures"
 
 
 CHROMIUM = os.environ.get("GGL_CHROMIUM", "/usr/bin/chromium")
@@ -49,6 +56,29 @@ def chromium() -> str:
     require(Path(CHROMIUM).exists() or shutil.which(CHROMIUM) is not None,
             f"{CHROMIUM} not found: apt-get install -y chromium")
     return CHROMIUM
+
+
+def assert_matches_golden(config, renderer, scene: Path, pixels: np.ndarray, name: str,
+                          goldens: Path = GOLDENS, failures: Path = FAILURES):
+    """The project's golden rule for one render of ``scene``: the shared check
+    (:func:`ggl_cli.golden.check.check_golden`) of ``pixels`` against
+    ``<goldens>/<name>.png`` under the default :class:`~ggl_cli.golden.compare.Tolerance`
+    (5/255, 0.1 %), whatever the scene's ``test:`` block says. Equal bytes pass at once; a
+    failure leaves ``<failures>/<name>.new.png``, ``.diff.png`` and ``.mask.png``.
+    ``pytest --update-goldens`` rewrites the golden (every one, passing or not) and skips.
+    Returns the :class:`~ggl_cli.golden.check.GoldenCheck`."""
+    from ggl_cli.golden.check import UPDATE_ALWAYS, check_golden, golden_file
+    from ggl_cli.golden.compare import Tolerance
+    from ggl_cli.pipeline import output_metadata
+    update = UPDATE_ALWAYS if config.getoption("--update-goldens") else False
+    c = check_golden(pixels, golden_file(goldens, name), Tolerance(),
+                     output_metadata(renderer, scene), name=name, failures_dir=failures,
+                     update=update, update_hint="run pytest --update-goldens")
+    if c.status == "updated":
+        pytest.skip(f"golden written: {c.golden_path}")
+    files = ", ".join(str(p) for p in c.failure_files.values())
+    assert c.ok, f"{scene.name}: {c.message}" + (f"; see {files}" if files else "")
+    return c
 
 
 @pytest.fixture

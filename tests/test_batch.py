@@ -91,7 +91,7 @@ def test_a_crashing_worker_costs_only_its_scene(tmp_path, scenes):
     (hook / "sitecustomize.py").write_text(
         "import os, signal\n"
         "if os.environ.get('GGL_TEST_CRASH_SCENE'):\n"
-        "    import ggl_cli.cli.render_cmd as rc\n"
+        "    import ggl_cli.cli.render_one as rc\n"
         "    _orig = rc.render_one_to\n"
         "    def render_one_to(renderer, scene, target, stats):\n"
         "        if scene.name == os.environ['GGL_TEST_CRASH_SCENE']:\n"

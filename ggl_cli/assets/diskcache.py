@@ -30,16 +30,13 @@ import json
 import os
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..errors import Warnings
 from ..writers.atomic import atomic_file, write_bytes_atomic
 from .meshdata import MeshData, MeshGroup
-
-if TYPE_CHECKING:
-    from .registry import MeshFormat
+from .meshformat import MeshFormat
 
 CACHE_FORMAT = 1          # layout of the entry files themselves
 
@@ -101,7 +98,7 @@ class MeshDiskCache:
 
     # ------------------------------------------------------------------ loading
 
-    def load(self, path: str | Path, fmt: "MeshFormat", warnings: Warnings) -> MeshData:
+    def load(self, path: str | Path, fmt: MeshFormat, warnings: Warnings) -> MeshData:
         """Load ``path`` with ``fmt``, from the cache when a valid entry exists."""
         p = Path(path)
         abspath = os.path.abspath(p)

@@ -3,41 +3,24 @@
 ``load_mesh_file`` is the one entry point the asset library uses for mesh files: it picks the
 format by suffix (an unknown suffix is an AssetError listing the supported ones) and goes
 through the disk cache unless told not to. The extension lists themselves live in
-:mod:`.registry_names` so schema validation can use them without importing loaders.
+:mod:`.registry_names` so schema validation can use them without importing loaders, and
+the :class:`~.meshformat.MeshFormat` record in :mod:`.meshformat`, which the disk cache
+shares without importing this module.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
 
 from ..errors import AssetError, Warnings
 from . import obj as _obj
 from .diskcache import MeshDiskCache
 from .images import ImageData, load_image
 from .meshdata import MeshData
+from .meshformat import MeshFormat
 from .registry_names import IMAGE_EXTENSIONS, MESH_EXTENSIONS
 
 SUPPORTED_IMAGE_EXTENSIONS: tuple[str, ...] = IMAGE_EXTENSIONS
-
-
-@dataclass(frozen=True)
-class MeshFormat:
-    """How to load one mesh file format, split so the disk cache can sit in the middle.
-
-    ``parse`` turns bytes into geometry plus JSON-able "links" (for OBJ: the mtllib
-    records); ``finish`` attaches what is not cached (materials); ``dependencies`` lists the
-    other files whose content or existence changes the result (for OBJ: its MTL files).
-    """
-
-    name: str
-    extensions: tuple[str, ...]
-    read: Callable[[Path], bytes]
-    parse: Callable[[Path, bytes, Warnings], tuple[MeshData, list]]
-    finish: Callable[[Path, MeshData, list, Warnings], MeshData]
-    dependencies: Callable[[Path, bytes], list[Path]]
-    parser_version: Callable[[], int]
 
 
 def _obj_dependencies(path: Path, data: bytes) -> list[Path]:

@@ -38,7 +38,7 @@ def _init_worker(out_dir: str, stats: bool, strict: bool, use_cache: bool, own_p
     """
     import os
     if own_process:   # terminated (the pool broke): unwind, so a half-written temp file is removed
-        from .main import exit_on_sigterm
+        from .common import exit_on_sigterm
         exit_on_sigterm()
     if lp_threads > 0:
         os.environ.setdefault("LP_NUM_THREADS", str(lp_threads))
@@ -58,7 +58,7 @@ def _release_worker() -> None:
 
 def _render_scene(scene: str) -> Outcome:
     """Render one scene with this process's renderer; never raises for a scene's problem."""
-    from .render_cmd import render_one_to
+    from .render_one import render_one_to
     renderer = _WORKER["renderer"]
     target = Path(_WORKER["out_dir"]) / (Path(scene).stem + ".png")
     try:

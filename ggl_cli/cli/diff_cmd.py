@@ -33,7 +33,7 @@ def diff(
 ) -> None:
     """Compare two images with the golden-test rule; exit 1 when they differ beyond it."""
     from ..errors import GglError
-    from .main import fail
+    from .common import fail
     try:
         from ..golden.compare import Tolerance
         from ..golden.runner import diff_files

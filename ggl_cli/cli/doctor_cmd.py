@@ -50,7 +50,7 @@ def doctor(
 ) -> None:
     """Check which OpenGL backends work and what to install when none does (exit 3)."""
     from ..errors import OptionError
-    from .main import fail
+    from .common import fail
     if backend is not None and backend.lower() not in BACKENDS:
         raise fail(OptionError(f"--backend must be one of {', '.join(BACKENDS)} (got {backend!r})"))
     from ..doctor import diagnose

@@ -1,5 +1,12 @@
-"""The ``ggl`` command. Only this layer turns typed errors into messages and exit codes:
-0 success, 1 golden mismatch, 2 bad input, 3 no usable OpenGL or an internal error."""
+"""The ``ggl`` command: the typer app, its small commands (render's options, check, watch,
+schema) and the registration of the commands living in their own modules (test, diff,
+doctor). Only the cli layer turns typed errors into messages and exit codes
+(:func:`.common.fail`): 0 success, 1 golden mismatch, 2 bad input, 3 no usable OpenGL or
+an internal error.
+
+The top of the cli package: it imports the command modules, which import
+:mod:`.common` and never this module.
+"""
 
 from __future__ import annotations
 
@@ -10,34 +17,15 @@ from typing import List, Optional
 import typer
 
 from ..errors import GglError
+from .common import exit_on_sigterm, fail, print_warnings, set_debug
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
                   help="ggl: render declarative YAML scenes on a headless OpenGL core.")
 
-_DEBUG = {"on": False}
-
-
-def fail(exc: BaseException) -> "typer.Exit":
-    """Print an error the contract's way and return the Exit to raise."""
-    if _DEBUG["on"]:
-        import traceback
-        traceback.print_exception(exc)
-    if isinstance(exc, GglError):
-        for d in exc.diagnostics:
-            typer.echo(d.format(), err=True)
-        return typer.Exit(exc.exit_code)
-    typer.echo(f"ggl: internal error: {type(exc).__name__}: {exc} (run with --debug for a traceback)", err=True)
-    return typer.Exit(3)
-
-
-def print_warnings(warnings) -> None:
-    for d in warnings:
-        typer.echo(f"warning: {d.format()}", err=True)
-
 
 @app.callback()
 def _root(debug: bool = typer.Option(False, "--debug", help="show tracebacks for errors")) -> None:
-    _DEBUG["on"] = debug
+    set_debug(debug)
 
 
 @app.command()
@@ -53,7 +41,8 @@ def render(
 ) -> None:
     """Render SCENE.yaml to a PNG (or several scenes into --out-dir)."""
     from .render_cmd import run_render
-    _DEBUG["on"] = _DEBUG["on"] or debug
+    if debug:                     # `ggl --debug render` or `ggl render --debug`
+        set_debug(True)
     try:
         code = run_render(scenes, output, out_dir, jobs, stats, strict, not no_cache)
     except GglError as exc:
@@ -120,16 +109,6 @@ def _register_extra_commands() -> None:
 
 
 _register_extra_commands()
-
-
-def exit_on_sigterm() -> None:
-    """Turn SIGTERM into SystemExit(143), so ``finally`` blocks run: an atomic write being
-    made removes its temp file instead of leaving it behind."""
-    import signal
-
-    def handler(signum, frame):
-        raise SystemExit(128 + signum)
-    signal.signal(signal.SIGTERM, handler)
 
 
 def main() -> None:

@@ -62,7 +62,7 @@ def test(
 ) -> None:
     """Render scenes and compare them with golden images (exit 1 on any mismatch)."""
     from ..errors import GglError, OptionError
-    from .main import fail
+    from .common import fail
 
     if report is not None and no_report:
         raise fail(OptionError("use either --report DIR or --no-report, not both"))

@@ -12,11 +12,13 @@ Owns the command-line options (``--update-goldens`` for the project's own tests,
   block, else the default rule;
 - ``ggl_renderer``: the session's warm :class:`~ggl_cli.pipeline.Renderer` (one GL context).
 
-On a mismatch the new image, the amplified difference and the failing-pixel mask are saved
-under ``<test folder>/_failures/`` and the test fails with the metrics. With either update
-option, missing or failing goldens are (re)written (with renderer metadata for scenes);
-passing ones are left untouched. Loaded into every pytest run, so nothing heavy is imported
-until a fixture is used.
+Both fixtures check with :func:`ggl_cli.golden.check.check_golden`, the same check as
+``ggl test``. On a mismatch the new image, the amplified difference and the failing-pixel
+mask are saved as ``<test folder>/_failures/<name>.new.png``, ``.diff.png`` and
+``.mask.png`` (the names every golden user writes) and the test fails with the metrics.
+With either update option, missing, unreadable or failing goldens are (re)written (with
+renderer metadata for scenes); passing ones are left untouched. Loaded into every pytest
+run, so nothing heavy is imported until a fixture is used.
 """
 
 from __future__ import annotations
@@ -42,7 +44,10 @@ def _update_requested(config) -> bool:
 
 
 class GoldenChecker:
-    """Callable behind the ``ggl_golden`` fixture: ``ggl_golden(image, name, tolerance=...)``."""
+    """Callable behind the ``ggl_golden`` fixture: ``ggl_golden(image, name, tolerance=...)``.
+
+    The check itself is :func:`ggl_cli.golden.check.check_golden`; this turns its verdict
+    into a passing return or ``pytest.fail``."""
 
     def __init__(self, goldens_dir: Path, failures_dir: Path, update: bool):
         self.goldens_dir = goldens_dir
@@ -50,41 +55,27 @@ class GoldenChecker:
         self.update = update
 
     def path_for(self, name: str) -> Path:
-        return self.goldens_dir / f"{name}.png"
+        from ggl_cli.golden.check import golden_file
+        return golden_file(self.goldens_dir, name)
 
     def __call__(self, image, name: str, tolerance=None, meta: dict[str, str] | None = None):
         """Assert ``image`` matches the golden ``name``; returns the CompareResult (or None
-        when the golden was just written)."""
-        from ggl_cli.golden.compare import compare_images, load_png, png_bytes
-        from ggl_cli.golden.metadata import (atomic_write_bytes, encode_png_with_metadata,
-                                             read_png_metadata, renderer_mismatch,
-                                             write_png_with_metadata)
+        when the golden was just written without a comparison)."""
+        from ggl_cli.golden.check import check_golden
 
         golden = self.path_for(name)
-        if not golden.exists():
-            if self.update:
-                write_png_with_metadata(golden, image, meta or {})
-                return None
+        c = check_golden(image, golden, tolerance, meta, name=name,
+                         failures_dir=self.failures_dir, update=self.update,
+                         update_hint="run pytest with --ggl-update-goldens")
+        if c.ok:
+            return c.compare
+        if c.status == "missing":
             pytest.fail(f"golden {golden} is missing; run pytest with --ggl-update-goldens "
                         f"to create it", pytrace=False)
-        if golden.read_bytes() == encode_png_with_metadata(image, meta or {}):
-            return compare_images(image, image, tolerance)      # same bytes: identical
-        result = compare_images(image, load_png(golden), tolerance)
-        if result.passed:
-            return result
-        if self.update:
-            write_png_with_metadata(golden, image, meta or {})
-            return result
-        stem = self.failures_dir / name
-        atomic_write_bytes(stem.with_name(stem.name + ".new.png"), png_bytes(result.actual))
-        atomic_write_bytes(stem.with_name(stem.name + ".diff.png"), png_bytes(result.diff_image()))
-        atomic_write_bytes(stem.with_name(stem.name + ".mask.png"), png_bytes(result.mask_image()))
-        note = ""
-        if meta:
-            warning = renderer_mismatch(read_png_metadata(golden), meta)
-            if warning:
-                note = f"; warning: {warning}"
-        pytest.fail(f"golden {golden} differs: {result.reason} "
+        if c.status == "error":
+            pytest.fail(c.message, pytrace=False)
+        note = f"; warning: {c.renderer_warning}" if c.renderer_warning else ""
+        pytest.fail(f"golden {golden} differs: {c.compare.reason} "
                     f"(new image, difference and mask in {self.failures_dir}){note}", pytrace=False)
 
 

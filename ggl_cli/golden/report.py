@@ -4,7 +4,8 @@ Owns :class:`SceneResult` (one scene's outcome), the ordering of results (failur
 first), the self-contained ``report.html`` (images embedded as ``data:`` URIs, inline
 CSS, no scripts, nothing fetched from anywhere), the machine-readable ``results.json``,
 and the Markdown table for ``$GITHUB_STEP_SUMMARY``. JUnit XML lives in
-:mod:`ggl_cli.golden.junit`. Nothing here renders or prints.
+:mod:`ggl_cli.golden.junit`; the names of the images saved beside the report are
+:mod:`ggl_cli.golden.check`'s. Nothing here renders or prints.
 """
 
 from __future__ import annotations
@@ -14,7 +15,6 @@ import html
 import json
 import math
 import os
-import re
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,8 +22,9 @@ from typing import Any
 
 import numpy as np
 
+from ggl_cli.golden.check import safe_name, write_failure_files
 from ggl_cli.golden.compare import CompareResult, flip_mean, png_bytes
-from ggl_cli.golden.metadata import atomic_write_bytes, atomic_write_text
+from ggl_cli.golden.metadata import atomic_write_text
 
 #: Every status a scene can end in.
 STATUSES: tuple[str, ...] = ("pass", "fail", "missing", "updated", "error")
@@ -112,16 +113,11 @@ def count_statuses(results: Iterable[SceneResult]) -> dict[str, int]:
 
 # -- helpers ------------------------------------------------------------------------------
 
-def _slug(name: str) -> str:
-    s = re.sub(r"[^A-Za-z0-9._-]+", "_", name).strip("._") or "scene"
-    return s[:120]
-
-
 def _unique_slugs(results: Sequence[SceneResult]) -> list[str]:
     seen: dict[str, int] = {}
     out = []
     for r in results:
-        base = _slug(r.name)
+        base = safe_name(r.name)
         n = seen.get(base, 0)
         seen[base] = n + 1
         out.append(base if n == 0 else f"{base}-{n + 1}")
@@ -304,8 +300,10 @@ def write_report(results: Sequence[SceneResult], out_dir: str | Path, *,
 
     The HTML lists failures first and embeds every image, so it can be opened from a CI
     artifact on its own. With ``write_images``, the new image, difference and mask of
-    each non-passing scene are also saved under ``out_dir/images/`` (paths in
-    ``results.json`` are then relative to ``out_dir``). With ``compute_flip``, FLIP is
+    each non-passing scene are also saved under ``out_dir/images/``, named like every
+    golden failure file (:func:`ggl_cli.golden.check.write_failure_files`:
+    ``images/<name>.new.png``, ``.diff.png``, ``.mask.png``, plus ``.flip.png``; paths in
+    ``results.json``, keys ``report_<kind>``, are relative to ``out_dir``). With ``compute_flip``, FLIP is
     computed for failures that lack it (see :meth:`SceneResult.ensure_flip`).
     """
     out = Path(out_dir)
@@ -319,18 +317,10 @@ def write_report(results: Sequence[SceneResult], out_dir: str | Path, *,
     for r, slug in zip(results, _unique_slugs(results)):
         p: dict[str, str | None] = {}
         if write_images and r.status in ("fail", "missing", "updated") and r.actual is not None:
-            files: dict[str, np.ndarray | None] = {"new": r.actual}
-            if r.compare is not None and not r.compare.identical:
-                files["diff"] = r.compare.diff_image()
-                files["mask"] = r.compare.mask_image()
-            if r.flip_map is not None:
-                files["flip"] = r.flip_map
-            for kind, img in files.items():
-                if img is None:
-                    continue
-                rel = Path("images") / f"{slug}.{kind}.png"
-                atomic_write_bytes(out / rel, png_bytes(img))
-                p["report_" + kind] = rel.as_posix()
+            written = write_failure_files(out / "images", slug, r.actual, r.compare,
+                                          extra={"flip": r.flip_map})
+            for kind, path in written.items():
+                p["report_" + kind] = path.relative_to(out).as_posix()
         paths.append(p)
 
     doc = results_document(results, paths)

@@ -3,9 +3,10 @@
 Owns the domain side of both commands: expanding scene arguments, choosing each scene's
 tolerance (CLI flag > the scene's ``test:`` block > the default rule), finding its golden
 (``DIR/<stem>.png``, or ``DIR/<renderer-slug>/<stem>.png`` first with per-renderer goldens),
-rendering every scene with one warm :class:`~ggl_cli.pipeline.Renderer`, the byte-equal
-fast path, ``--update`` (only missing or failing goldens are written), the renderer
-mismatch warning, the run's exit code, and writing the run's reports (HTML + JSON,
+rendering every scene with one warm :class:`~ggl_cli.pipeline.Renderer`, turning each
+render's :func:`~ggl_cli.golden.check.check_golden` verdict (the byte-equal fast path,
+``--update`` writing only missing or failing goldens, the renderer mismatch warning) into
+a report row, the run's exit code, and writing the run's reports (HTML + JSON,
 JUnit, GitHub step summary). It returns values and raises typed errors; the CLI prints.
 
 A scene that cannot be loaded or rendered does not stop the run: it ends as status
@@ -260,65 +261,30 @@ def _first_existing(paths: Iterable[Path]) -> Path | None:
 def judge_image(name: str, pixels: "np.ndarray", meta: dict[str, str], tol: Tolerance,
                 candidates: Sequence[Path], target: Path, *, update: bool,
                 scene: Path | None = None) -> tuple["SceneResult", int]:
-    """The verdict on one image against its golden (first existing of ``candidates``).
-
-    Byte-equal fast path: the new image is encoded exactly as a golden would be (same
-    metadata, same encoder); equal bytes pass without decoding the golden. Otherwise the
-    golden's pixels are compared under ``tol``. With ``update``, a missing, unreadable or
-    failing golden is (re)written at ``target``; a passing one is never touched.
+    """The verdict on one image against its golden (first existing of ``candidates``), as
+    a report row: :func:`ggl_cli.golden.check.check_golden` does the work (byte-equal fast
+    path, comparison under ``tol``; with ``update``, a missing, unreadable or failing
+    golden is (re)written at ``target``, a passing one is never touched). No failure files
+    are written here: the report saves them (:func:`ggl_cli.golden.report.write_report`).
     Returns ``(SceneResult, code)`` with code 0 (pass/updated), 1 (fail/missing) or 2
     (an unreadable golden without ``update``).
     """
-    from ggl_cli.golden.compare import compare_images, load_png
-    from ggl_cli.golden.metadata import (encode_png_with_metadata, read_png_metadata,
-                                         renderer_mismatch, atomic_write_bytes)
+    from ggl_cli.golden.check import check_golden
     from ggl_cli.golden.report import SceneResult
 
     scene = Path(scene) if scene is not None else Path(f"{name}.yaml")
-    golden = _first_existing(candidates)
-    new_bytes = encode_png_with_metadata(pixels, meta)
-
-    def write(reason: str, compare: "CompareResult | None" = None,
-              warning: str | None = None) -> tuple[SceneResult, int]:
-        atomic_write_bytes(target, new_bytes)
-        return (SceneResult(scene=scene, name=name, status="updated", compare=compare,
-                            actual=pixels, message=f"{reason}; wrote {target}",
-                            renderer_warning=warning, golden_path=target), 0)
-
-    if golden is None:
-        if update:
-            return write("golden was missing")
-        where = " or ".join(str(c) for c in candidates)
-        return (SceneResult(scene=scene, name=name, status="missing", actual=pixels,
-                            message=f"no golden {where} (run with --update to create it)",
-                            golden_path=target), 1)
-
-    old_bytes = golden.read_bytes()
-    if old_bytes == new_bytes:
-        same = compare_images(pixels, pixels, tol)     # identical: no decoding, no diff
-        return (SceneResult(scene=scene, name=name, status="pass", compare=same,
-                            actual=pixels, expected=pixels,
-                            message=f"identical to {golden} (same bytes)",
-                            golden_path=golden), 0)
-    try:
-        expected = load_png(golden)
-        golden_meta = read_png_metadata(golden)
-    except GglError as exc:
-        if update:
-            return write(f"golden {golden} was unreadable")
-        return (SceneResult(scene=scene, name=name, status="error", actual=pixels,
-                            message=f"{exc.format()} (run with --update to rewrite it)",
-                            golden_path=golden), exc.exit_code)
-    warning = renderer_mismatch(golden_meta, meta)
-    cmp = compare_images(pixels, expected, tol)
-    if cmp.passed:
-        msg = (f"identical pixels to {golden}" if cmp.identical else cmp.reason)
-        return (SceneResult(scene=scene, name=name, status="pass", compare=cmp,
-                            message=msg, renderer_warning=warning, golden_path=golden), 0)
-    if update:
-        return write(f"golden failed ({cmp.reason})", cmp, warning)
-    return (SceneResult(scene=scene, name=name, status="fail", compare=cmp,
-                        renderer_warning=warning, golden_path=golden), 1)
+    c = check_golden(pixels, candidates, tol, meta, name=name, update=update, target=target,
+                     update_hint="run with --update")
+    if c.status in ("pass", "fail") and not c.same_bytes:
+        actual = expected = None              # the comparison carries both
+    else:
+        actual = pixels
+        expected = pixels if c.same_bytes else None
+    r = SceneResult(scene=scene, name=name, status=c.status, compare=c.compare,
+                    actual=actual, expected=expected,
+                    message="" if c.status == "fail" else c.message,
+                    renderer_warning=c.renderer_warning, golden_path=c.golden_path)
+    return r, c.exit_code
 
 
 def run_golden_tests(inputs: Sequence[str | Path], options: TestOptions,
