@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .assets.library import AssetLibrary, key_path
+from .assets.library import AssetLibrary
 from .errors import Diagnostic, OptionError, SceneError, Warnings
 from .renderlist import RenderList
 from .schema.validate import ParsedScene, parse_scene_file
@@ -39,23 +39,9 @@ class RenderResult:
 
 
 def asset_files(parsed: ParsedScene, library: AssetLibrary, rl: RenderList | None = None) -> list[Path]:
-    """Every file the scene reads: meshes, their MTLs and textures, scene textures."""
-    files: set[Path] = set()
-    keys = rl.meshes if rl is not None else ()
-    for key in keys:
-        if key.startswith("file:"):
-            p = key_path(key[5:])
-            files.add(p)
-            data = library.loaded_mesh(key)
-            if data is not None:
-                files.update(Path(extra) for extra in data.dependencies)
-    if rl is not None:
-        for key in rl.textures:
-            files.add(key_path(key))
-    for mat in parsed.scene.materials.values():
-        if mat.texture:
-            files.add(parsed.resolve(mat.texture).resolve())
-    return sorted(files)
+    """Every file the scene reads (:func:`ggl_cli.io.scene_files.scene_files`)."""
+    from .io.scene_files import scene_files
+    return scene_files(parsed.scene, parsed.base_dir, library, rl.textures if rl is not None else ())
 
 
 def check_output_limits(parsed: ParsedScene, info) -> None:

@@ -18,6 +18,7 @@ from pydantic import BaseModel, ValidationError
 
 from ..errors import Diagnostic, SceneError
 from ..io.paths import resolve_relative
+from ..io.scene_files import is_mesh_path
 from ..io.yamlmarks import Loc, Marks, dotted_path, load_yaml_with_marks
 from . import models as m
 
@@ -261,16 +262,19 @@ def _semantic_diagnostics(scene: m.Scene, marks: Marks, path: Path) -> list[Diag
             known = ", ".join(sorted(mats)) or "none defined"
             add(loc, f"unknown material '{name}'{_suggest(name, mats)} (materials: {known})")
 
-    def check_file(rel: str, loc: Loc, what: str) -> None:
-        p = resolve_relative(path.parent, rel)
-        if not p.exists():
-            add(loc, f"{what} file not found: {p}")
-        elif p.is_dir():
-            add(loc, f"{what} path is a directory, expected a file: {p}")
-
-    for name, mat in mats.items():
-        if mat.texture is not None:
-            check_file(mat.texture, ("materials", name, "texture"), "texture")
+    from ..io.scene_files import declared_files
+    for f in declared_files(scene, path.parent):
+        if f.kind == "mesh":
+            from ..assets.registry_names import MESH_EXTENSIONS
+            suffix = f.path.suffix.lower()
+            if suffix not in MESH_EXTENSIONS:
+                add(f.loc, f"unsupported mesh file type '{suffix or f.written}': supported are "
+                    + ", ".join(MESH_EXTENSIONS))
+                continue
+        if not f.path.exists():
+            add(f.loc, f"{f.kind} file not found: {f.path}")
+        elif f.path.is_dir():
+            add(f.loc, f"{f.kind} path is a directory, expected a file: {f.path}")
 
     if scene.ground is not None:
         check_material(scene.ground.material, ("ground", "material"))
@@ -283,17 +287,8 @@ def _semantic_diagnostics(scene: m.Scene, marks: Marks, path: Path) -> list[Diag
                 add(loc + ("name",), f"duplicate object name '{obj.name}' (first used at {dotted_path(names[obj.name])})")
             else:
                 names[obj.name] = loc
-        mesh = obj.mesh
-        if "." in Path(mesh).name or "/" in mesh or "\\" in mesh:
-            suffix = Path(mesh).suffix.lower()
-            from ..assets.registry_names import MESH_EXTENSIONS
-            if suffix not in MESH_EXTENSIONS:
-                add(loc + ("mesh",), f"unsupported mesh file type '{suffix or mesh}': supported are "
-                    + ", ".join(MESH_EXTENSIONS))
-            else:
-                check_file(mesh, loc + ("mesh",), "mesh")
-        elif mesh not in m.BUILTIN_MESHES:
-            add(loc + ("mesh",), f"unknown built-in mesh '{mesh}'{_suggest(mesh, m.BUILTIN_MESHES)}: "
+        if not is_mesh_path(obj.mesh) and obj.mesh not in m.BUILTIN_MESHES:
+            add(loc + ("mesh",), f"unknown built-in mesh '{obj.mesh}'{_suggest(obj.mesh, m.BUILTIN_MESHES)}: "
                 f"use one of {', '.join(m.BUILTIN_MESHES)} or a path to an .obj file")
     return diags
 

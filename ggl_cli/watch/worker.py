@@ -20,51 +20,27 @@ from pathlib import Path
 from typing import Callable
 
 from ..errors import GglError
-from ..io.paths import resolve_relative
+from ..io.scene_files import declared_files
 from .state import WatchState, file_signature
 
 LogFn = Callable[..., None]     # log(message, error=False)
 
 
-def _mesh_like(value: str) -> bool:
-    return "." in Path(value).name or "/" in value or "\\" in value
-
-
 def referenced_files(scene_path: Path) -> set[Path]:
-    """Best effort, for a scene that failed: the files it *names* (meshes, textures), so that
-    creating a missing asset re-renders. Never raises."""
-    out: set[Path] = set()
+    """Best effort, for a scene that failed: the files it *names* (meshes, textures, and the
+    MTL beside each OBJ), so that creating a missing asset re-renders. Never raises."""
     try:
         import yaml
         data = yaml.safe_load(scene_path.read_text(encoding="utf-8"))
     except Exception:  # noqa: BLE001 - broken YAML: nothing to learn
-        return out
+        return set()
     if not isinstance(data, dict):
-        return out
-    base = scene_path.parent
-
-    def add(rel) -> None:
-        if isinstance(rel, str) and rel.strip():
-            out.add(resolve_relative(base, rel))
-
-    mats = data.get("materials")
-    if isinstance(mats, dict):
-        for mat in mats.values():
-            if isinstance(mat, dict):
-                add(mat.get("texture"))
-
-    def walk(objs) -> None:
-        if not isinstance(objs, list):
-            return
-        for obj in objs:
-            if isinstance(obj, dict):
-                mesh = obj.get("mesh")
-                if isinstance(mesh, str) and _mesh_like(mesh):
-                    add(mesh)
-                    add(str(Path(mesh).with_suffix(".mtl")))
-                walk(obj.get("children"))
-
-    walk(data.get("objects"))
+        return set()
+    out: set[Path] = set()
+    for f in declared_files(data, scene_path.parent):
+        out.add(f.path)
+        if f.kind == "mesh":
+            out.add(f.path.with_suffix(".mtl"))
     return {Path(_abs(p)) for p in out}
 
 

@@ -1,0 +1,82 @@
+"""Every file a scene reads, in one place: used by validation (``ggl check``: each named file
+must exist), ``Renderer.render`` (``RenderResult.asset_files``, ``--stats``), the watcher
+(which files to watch, also for a scene that failed to validate) and the disk cache's
+dependency tracking (through each mesh's ``dependencies``).
+
+:func:`declared_files` lists what the scene text names (meshes, material textures) with
+where it is named; it reads a validated scene or the raw YAML data alike, so a scene that
+failed validation still has its files watched. :func:`scene_files` adds what the loaded
+assets read in turn: each OBJ's MTL files and their textures.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Iterator
+
+from .paths import resolve_relative
+
+Loc = tuple
+
+
+@dataclass(frozen=True)
+class SceneFile:
+    path: Path          # resolved against the scene's folder (not made absolute)
+    kind: str           # "mesh" | "texture"
+    loc: Loc            # where the scene names it, e.g. ("objects", 2, "mesh")
+    written: str        # the value as the scene writes it
+
+
+def is_mesh_path(mesh: str) -> bool:
+    """A ``mesh:`` value that names a file rather than a built-in mesh."""
+    return "." in Path(mesh).name or "/" in mesh or "\\" in mesh
+
+
+def _get(node: Any, key: str) -> Any:
+    if isinstance(node, dict):
+        return node.get(key)
+    return getattr(node, key, None)
+
+
+def _objects(objs: Any, loc: Loc) -> Iterator[tuple[Any, Loc]]:
+    if not isinstance(objs, (list, tuple)):
+        return
+    for i, obj in enumerate(objs):
+        here = loc + (i,)
+        yield obj, here
+        yield from _objects(_get(obj, "children"), here + ("children",))
+
+
+def declared_files(scene: Any, base_dir: Path) -> list[SceneFile]:
+    """The files a scene (a validated ``Scene`` or its raw YAML mapping) names, in file order."""
+    out: list[SceneFile] = []
+    mats = _get(scene, "materials")
+    if isinstance(mats, dict):
+        for name, mat in mats.items():
+            tex = _get(mat, "texture")
+            if isinstance(tex, str) and tex.strip():
+                out.append(SceneFile(resolve_relative(base_dir, tex), "texture", ("materials", name, "texture"), tex))
+    for obj, loc in _objects(_get(scene, "objects"), ("objects",)):
+        mesh = _get(obj, "mesh")
+        if isinstance(mesh, str) and mesh.strip() and is_mesh_path(mesh):
+            out.append(SceneFile(resolve_relative(base_dir, mesh), "mesh", loc + ("mesh",), mesh))
+    return out
+
+
+def scene_files(scene: Any, base_dir: Path, library=None, texture_keys=()) -> list[Path]:
+    """Every file the scene reads, absolute and sorted: the declared files, and with an
+    :class:`~ggl_cli.assets.library.AssetLibrary` the MTL files and textures of the meshes it
+    has loaded; ``texture_keys`` adds image keys a compiled frame used."""
+    from ..assets.library import key_path
+    files: set[Path] = set()
+    for f in declared_files(scene, base_dir):
+        files.add(Path(os.path.abspath(f.path)))
+        if f.kind == "mesh" and library is not None:
+            data = library.loaded_mesh(library.mesh_key(str(f.path), base_dir))
+            if data is not None:
+                files.update(Path(os.path.abspath(p)) for p in data.dependencies)
+                files.update(Path(os.path.abspath(mt.texture)) for mt in data.materials.values() if mt.texture)
+    files.update(Path(os.path.abspath(key_path(k))) for k in texture_keys)
+    return sorted(files)
