@@ -72,8 +72,7 @@ class GpuTarget:
             return
         if face is None or not 0 <= face < 6:
             raise RenderFailure(f"a pass into cube target {self.desc} must name a face 0..5, got {face}")
-        dtype = _DTYPE[self.desc.color or "rgba8"]
-        self.color.write(face, self.face_color.read(dtype=dtype))   # type: ignore[union-attr]
+        self.color.write(face, self.face_color.read())   # type: ignore[union-attr]
 
     def release(self) -> None:
         for obj in (self.fbo, self.face_color, self.depth, self.color):
