@@ -6,7 +6,6 @@ and are committed. Nothing here comes from outside the project.
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np

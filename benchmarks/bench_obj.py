@@ -47,9 +47,9 @@ def write_grid(path: Path, n: int, quads: bool) -> int:
                   i[1:, :-1].ravel())
     with open(path, "w") as f:
         f.write(f"# ggl benchmark grid {n}x{n}\n")
-        f.write("".join("v %.6f %.6f %.6f\n" % tuple(p) for p in P.tolist()))
-        f.write("".join("vt %.6f %.6f\n" % (p[0], p[1]) for p in P.tolist()))
-        f.write("".join("vn %.4f %.4f %.4f\n" % tuple(q) for q in N.tolist()))
+        f.write("".join("v {:.6f} {:.6f} {:.6f}\n".format(*tuple(p)) for p in P.tolist()))
+        f.write("".join(f"vt {p[0]:.6f} {p[1]:.6f}\n" for p in P.tolist()))
+        f.write("".join("vn {:.4f} {:.4f} {:.4f}\n".format(*tuple(q)) for q in N.tolist()))
         if quads:
             f.write("".join(f"f {p}/{p}/{p} {q}/{q}/{q} {r}/{r}/{r} {s}/{s}/{s}\n"
                             for p, q, r, s in zip(a.tolist(), b.tolist(), c.tolist(),

@@ -46,8 +46,10 @@ def interleaved(a, b, repeat):
     for f in (a, b, a, b):
         f()
     for _ in range(repeat):
-        t = time.perf_counter(); a(); ta.append(time.perf_counter() - t)
-        t = time.perf_counter(); b(); tb.append(time.perf_counter() - t)
+        for fn, times in ((a, ta), (b, tb)):
+            t = time.perf_counter()
+            fn()
+            times.append(time.perf_counter() - t)
     return statistics.median(ta), statistics.median(tb)
 
 
@@ -65,11 +67,12 @@ def scene_file(tmp: Path, objects, width, height, samples=4) -> Path:
 
 
 def bench_sphere(tmp: Path, repeat: int) -> float:
+    from _plain import PlainLoop
+
     from ggl_cli.assets.primitives import sphere
     from ggl_cli.compile import compile_frame
     from ggl_cli.gpu.passdata import pack
     from ggl_cli.pipeline import Renderer, load_scene
-    from _plain import PlainLoop
 
     mesh = sphere(224, 224)
     path = scene_file(tmp, [{"name": "ball", "mesh": "sphere", "material": "m", "scale": 1.8}], 1280, 720)
@@ -111,11 +114,12 @@ def bench_process(repeat: int) -> float:
 
 
 def bench_cubes(tmp: Path, n: int, repeat: int) -> float:
+    from _plain import PlainLoop
+
     from ggl_cli.assets.primitives import cube
     from ggl_cli.compile import compile_frame
     from ggl_cli.gpu.passdata import pack
     from ggl_cli.pipeline import Renderer, load_scene
-    from _plain import PlainLoop
 
     side = int(np.ceil(np.sqrt(n)))
     objs = [{"mesh": "cube", "material": "m", "scale": 0.6 / side,

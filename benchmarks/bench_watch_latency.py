@@ -110,7 +110,7 @@ def prepare(workdir: Path, scene_arg: str | None) -> tuple[Path, str]:
         try:
             with Renderer() as r:
                 r.render(dst)
-        except Exception as exc:  # noqa: BLE001 - GglError or a missing loader: try the next one
+        except Exception as exc:
             reasons.append(f"{src} does not render here ({type(exc).__name__}: {str(exc).splitlines()[0]})")
             dst.unlink()
             continue

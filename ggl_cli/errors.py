@@ -57,7 +57,7 @@ class AssetError(GglError):
     """A referenced asset (mesh, texture, MTL) is missing or broken (exit 2)."""
 
     @classmethod
-    def at(cls, file: str | Path, message: str, line: int = 0, col: int = 0) -> "AssetError":
+    def at(cls, file: str | Path, message: str, line: int = 0, col: int = 0) -> AssetError:
         return cls(Diagnostic(file=str(file), line=line, col=col, message=message))
 
 

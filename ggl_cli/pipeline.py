@@ -118,7 +118,7 @@ class Renderer:
             self._executor.release()
             self._executor = None
 
-    def __enter__(self) -> "Renderer":
+    def __enter__(self) -> Renderer:
         return self
 
     def __exit__(self, *exc) -> None:

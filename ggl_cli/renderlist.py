@@ -17,12 +17,12 @@ are batched into one instanced item (``transforms`` holds one model matrix per i
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Literal, Union
+from typing import Literal
 
 import numpy as np
 
 Vec3 = tuple[float, float, float]
-UniformValue = Union[float, int, tuple[float, ...], bytes]
+UniformValue = float | int | tuple[float, ...] | bytes
 
 #: Non-ambient lights in one pass's uniform block (the block's array length in shaders).
 MAX_LIGHTS = 32
@@ -96,7 +96,7 @@ class TextureBinding:
 
     slot: int
     uniform: str
-    source: Union[TextureRef, TargetRef]
+    source: TextureRef | TargetRef
 
 
 #: Per-vertex attributes of a mesh's vertex buffer, in buffer order (``gpu.resources`` interleaves them).

@@ -185,7 +185,7 @@ def _grid_obj(path: Path, n: int) -> None:
     i = np.arange(n * n).reshape(n, n) + 1
     a, b, c, d = i[:-1, :-1].ravel(), i[:-1, 1:].ravel(), i[1:, 1:].ravel(), i[1:, :-1].ravel()
     with open(path, "w") as f:
-        f.write("".join("v %.6f %.6f %.6f\nvt %.6f %.6f\n" % (x, y, z, x, y) for x, y, z in P))
+        f.write("".join(f"v {x:.6f} {y:.6f} {z:.6f}\nvt {x:.6f} {y:.6f}\n" for x, y, z in P))
         f.write("".join(f"f {p}/{p} {q}/{q} {r}/{r} {s}/{s}\n" for p, q, r, s in zip(a, b, c, d)))
 
 
@@ -193,6 +193,7 @@ def test_hit_does_not_parse_again(tmp_path, cache):
     """A hit is served from the cache without running the parser (speed is measured in
     benchmarks/bench_obj.py, not asserted here)."""
     import dataclasses
+
     from ggl_cli.assets import registry
     p = tmp_path / "grid.obj"
     _grid_obj(p, 40)

@@ -7,7 +7,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-
 from conftest import assert_matches_golden, shared_assets
 
 HERE = Path(__file__).resolve().parent

@@ -14,7 +14,8 @@ good_num = st.floats(-10, 10, allow_nan=False).map(lambda f: f"{f:.3f}")
 bad_num = st.sampled_from(["nan", "inf", "1e400", "x", "", "0x10", "-0"])
 num = st.one_of(good_num, good_num, good_num, good_num, st.integers(-3, 3).map(str), bad_num)   # mostly valid
 good_idx = st.integers(1, 3).map(str)
-idx = st.one_of(good_idx, good_idx, good_idx, st.integers(-6, 8).map(str), st.sampled_from(["0", "a", "", "99999999999"]))
+idx = st.one_of(good_idx, good_idx, good_idx, st.integers(-6, 8).map(str),
+                st.sampled_from(["0", "a", "", "99999999999"]))
 corner = st.one_of(idx, st.tuples(idx, idx).map("/".join), st.tuples(idx, idx).map(lambda t: f"{t[0]}//{t[1]}"),
                    st.tuples(idx, idx, idx).map("/".join))
 line = st.one_of(
@@ -63,7 +64,7 @@ def valid_objs(draw):
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(valid_objs())
 def test_valid_obj_text_gives_a_sane_mesh(tmp_path_factory, case):
-    text, nv = case
+    text, _nv = case
     path = tmp_path_factory.mktemp("obj") / "m.obj"
     path.write_text(text)
     try:

@@ -17,11 +17,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from conftest import CHROMIUM_ARGS, chromium
 from typer.testing import CliRunner
 
 from ggl_cli.cli.main import app
-
-from conftest import CHROMIUM_ARGS, chromium
 
 W, H = 48, 36
 

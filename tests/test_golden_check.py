@@ -8,13 +8,20 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import assert_matches_golden
 
-from ggl_cli.golden.check import (FAILURE_KINDS, UPDATE_ALWAYS, check_golden, failure_paths,
-                                  frame_name, golden_file, safe_name, write_failure_files)
+from ggl_cli.golden.check import (
+    FAILURE_KINDS,
+    UPDATE_ALWAYS,
+    check_golden,
+    failure_paths,
+    frame_name,
+    golden_file,
+    safe_name,
+    write_failure_files,
+)
 from ggl_cli.golden.compare import MASK_COLOR, Tolerance, compare_images, load_png
 from ggl_cli.golden.metadata import read_png_metadata, write_png_with_metadata
-
-from conftest import assert_matches_golden
 
 META = {"renderer": "llvmpipe (LLVM 15.0.6, 256 bits)", "gl_version": "4.5", "scene": "s.yaml"}
 

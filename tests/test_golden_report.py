@@ -12,11 +12,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import CHROMIUM_ARGS, chromium
 from PIL import Image
 
 from ggl_cli.golden.compare import MASK_COLOR, Tolerance, compare_images, flip_available, load_png
 from ggl_cli.golden.junit import junit_bytes, write_junit
-from conftest import CHROMIUM_ARGS, chromium
 from ggl_cli.golden.report import (
     SceneResult,
     append_github_step_summary,
@@ -24,7 +24,6 @@ from ggl_cli.golden.report import (
     sort_results,
     write_report,
 )
-
 
 
 def gradient(h: int = 24, w: int = 32) -> np.ndarray:

@@ -10,13 +10,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import require
 from PIL import Image
 
 from ggl_cli.assets.images import SUPPORTED_IMAGE_EXTENSIONS, ImageData, load_image
 from ggl_cli.assets.registry import load_image_file
 from ggl_cli.errors import AssetError
-
-from conftest import require
 
 HOSTILE = Path(__file__).parent / "hostile"
 ASSETS = Path(__file__).resolve().parents[2] / "shared" / "assets"

@@ -20,7 +20,7 @@ def test_level_sizes_follow_gl(shape):
         h, w = max(1, h // 2), max(1, w // 2)
         want.append((h, w))
     assert [lv.shape[:2] for lv in levels] == want
-    assert len(levels) == int(math.floor(math.log2(max(shape))))
+    assert len(levels) == math.floor(math.log2(max(shape)))
 
 
 def test_srgb_levels_average_in_linear_light():
@@ -43,10 +43,12 @@ def test_constant_image_stays_constant():
 def test_cpu_mipmaps_render_like_the_gpus(tmp_path, monkeypatch):
     """A textured ground seen at a grazing angle (deep mip levels): CPU-built levels against
     glGenerateMipmap's, same pixels within the golden tolerance."""
-    import yaml
     from pathlib import Path
-    from ggl_cli.gpu import mipmaps
+
+    import yaml
+
     from ggl_cli.golden.compare import Tolerance, compare_images
+    from ggl_cli.gpu import mipmaps
     from ggl_cli.pipeline import Renderer
     root = Path(__file__).resolve().parents[1]
     scene = {"ggl": 1, "output": {"width": 160, "height": 120, "samples": 1},

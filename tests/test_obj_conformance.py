@@ -15,11 +15,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import require
 
 from ggl_cli.assets.obj import load_obj
 from ggl_cli.errors import AssetError, Warnings
-
-from conftest import require
 
 ASSETS = Path(__file__).resolve().parents[2] / "shared" / "assets"
 

@@ -211,7 +211,7 @@ def test_random_mesh_round_trip(tmp_path):
     T = rng.random((nt, 2))
     N = rng.normal(size=(nn, 3))
     faces = []
-    for i in range(80):
+    for _i in range(80):
         k = 3
         faces.append([(int(rng.integers(nv)), int(rng.integers(nt)), int(rng.integers(nn)))
                       for _ in range(k)])
@@ -357,7 +357,7 @@ def _same_mesh(a, b):
 ])
 def test_whitespace_comments_and_line_endings_do_not_matter(tmp_path, variant):
     ref, _ = load(write(tmp_path, "clean.obj", CLEAN))
-    got, w = load(write(tmp_path, "variant.obj", variant))
+    got, _w = load(write(tmp_path, "variant.obj", variant))
     _same_mesh(ref, got)
     assert got.groups[0].material == "a b"
 

@@ -83,7 +83,8 @@ def test_scene_file_next_to_the_test_and_its_test_block(pytester):
             ggl_scene_golden("scenes/lamp.yaml")          # the scene's test: block lets it pass
             ggl_scene_golden("scenes/lamp.yaml", tolerance=Tolerance())   # the argument wins
         """)
-    res = pytester.runpytest_subprocess("-p", "no:cacheprovider", "--ggl-update-goldens", "-k", "test_lamp and not strict")
+    res = pytester.runpytest_subprocess("-p", "no:cacheprovider", "--ggl-update-goldens",
+                                        "-k", "test_lamp and not strict")
     res.assert_outcomes(passed=1)
     assert (pytester.path / "goldens" / "lamp.png").is_file()
     res = pytester.runpytest_subprocess("-p", "no:cacheprovider")

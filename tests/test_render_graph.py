@@ -12,9 +12,24 @@ import pytest
 
 from ggl_cli.compile.output import encode_program
 from ggl_cli.errors import RenderFailure
-from ggl_cli.renderlist import (MESH_LAYOUT, CameraData, DrawItem, MeshRef, Pass, PassData, ProgramKey,
-                                RenderList, RenderState, Target, TargetDesc, TargetRef, TextureBinding, TextureRef,
-                                fullscreen_item, graph_problems)
+from ggl_cli.renderlist import (
+    MESH_LAYOUT,
+    CameraData,
+    DrawItem,
+    MeshRef,
+    Pass,
+    PassData,
+    ProgramKey,
+    RenderList,
+    RenderState,
+    Target,
+    TargetDesc,
+    TargetRef,
+    TextureBinding,
+    TextureRef,
+    fullscreen_item,
+    graph_problems,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 W, H = 48, 32
@@ -129,8 +144,8 @@ def test_scene_renders_reuse_their_targets_across_frames(renderer):
 
 def test_cube_target_faces_are_drawn_in_order():
     """Six face passes into a cube target land in the GL faces +X -X +Y -Y +Z -Z."""
-    from ggl_cli.gpu.executor import Executor
     from ggl_cli.assets.library import AssetLibrary
+    from ggl_cli.gpu.executor import Executor
     colors = [(1, 0, 0), (0, 1, 0), (0, 0, 1), (1, 1, 0), (0, 1, 1), (1, 0, 1)]
     cube = Target("env", TargetDesc(8, 8, color="rgba8", depth=None, kind="cube"))
     passes = [Pass(f"face{i}", "env", items=(), clear_color=c, face=i) for i, c in enumerate(colors)]
@@ -174,7 +189,8 @@ def test_the_executor_refuses_a_bad_graph(renderer):
 def _cube_item(uniforms, textures=()) -> DrawItem:
     from ggl_cli.compile.materials import surface_program
     m = np.eye(4, dtype=np.float32)[None]
-    return DrawItem(names=("box",), mesh=MeshRef("builtin:cube"), program=surface_program("blinn", bool(textures), False),
+    program = surface_program("blinn", bool(textures), False)
+    return DrawItem(names=("box",), mesh=MeshRef("builtin:cube"), program=program,
                     state=RenderState(), transforms=m, bounds=np.zeros((1, 4), np.float32), layout=MESH_LAYOUT,
                     uniforms=uniforms, textures=textures)
 

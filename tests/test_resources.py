@@ -81,6 +81,7 @@ def test_edited_assets_reload_alone(tmp_path):
     """A warm renderer (as in ggl watch) reloads exactly what changed on disk: an edited MTL
     changes the colour without re-uploading the mesh; an edited texture is uploaded again."""
     import os
+
     import numpy as np
     from PIL import Image
     (tmp_path / "m.obj").write_text("mtllib m.mtl\nv -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\n"

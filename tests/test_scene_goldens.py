@@ -13,10 +13,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import assert_matches_golden
 
 from ggl_cli.golden.compare import Tolerance, compare_images
-
-from conftest import assert_matches_golden
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENES = sorted((ROOT / "scenes").glob("*.yaml"))

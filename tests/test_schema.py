@@ -16,7 +16,8 @@ SCENES = sorted((ROOT / "scenes").glob("*.yaml"))
 def test_schema_file_is_current():
     from ggl_cli.schema.jsonschema import schema_text
     committed = (ROOT / "schemas" / "scene.schema.json").read_text(encoding="utf-8")
-    assert committed == schema_text(), "schemas/scene.schema.json is stale: run `ggl schema > schemas/scene.schema.json`"
+    assert committed == schema_text(), \
+        "schemas/scene.schema.json is stale: run `ggl schema > schemas/scene.schema.json`"
 
 
 def test_ggl_schema_command_prints_it():
@@ -67,9 +68,11 @@ def test_defaults_follow_the_contract():
 def test_readme_example_scene_is_valid(tmp_path):
     """The scene shown in the README validates (written where a scene in scenes/ would be)."""
     import re
+
     from ggl_cli.pipeline import check_scene
     text = (ROOT / "README.md").read_text(encoding="utf-8")
-    block = next(b for b in re.findall(r"```yaml\n(.*?)```", text, re.S) if b.lstrip().startswith("# yaml-language-server"))
+    block = next(b for b in re.findall(r"```yaml\n(.*?)```", text, re.S)
+                 if b.lstrip().startswith("# yaml-language-server"))
     (tmp_path / "scenes").mkdir()
     (tmp_path / "assets").symlink_to(ROOT / "assets")
     scene = tmp_path / "scenes" / "example.yaml"

@@ -12,12 +12,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-from ggl_cli.watch.session import WatchSession
-
 from conftest import CHROMIUM_ARGS, chromium
 from conftest import watch_scene_text as scene_text
 
+from ggl_cli.watch.session import WatchSession
 
 BROKEN_YAML = scene_text().replace("  m: {diffuse", "  m: diffuse: {diffuse")   # line 7
 BROKEN_LINE = 7
@@ -154,7 +152,7 @@ def test_gallery_updates_each_scene_on_its_own(page, session, tmp_path, renderer
 
     (tmp_path / "b.yaml").write_text(scene_text(color=(0, 0, 1)), encoding="utf-8")
     wait_shown(page, 2, 1)
-    v, px = shown_pixels(page, 1)
+    _v, px = shown_pixels(page, 1)
     np.testing.assert_array_equal(px, renderer.render(tmp_path / "b.yaml").pixels)
     assert page.evaluate("window.__ggl.shown[0]") == 1
 

@@ -25,12 +25,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import watch_scene_text as scene_text
 from PIL import Image
 
 from ggl_cli.watch import server as server_mod
 from ggl_cli.watch.session import WatchSession
-
-from conftest import watch_scene_text as scene_text
 
 EVENT_TIMEOUT = 20.0
 
@@ -67,7 +66,7 @@ class SSE:
                 elif line == "" and data:
                     self.q.put(json.loads("\n".join(data)))
                     data = []
-        except Exception:  # noqa: BLE001 - the stream ends when the session stops
+        except Exception:
             pass
 
     def wait(self, pred, timeout: float = EVENT_TIMEOUT, what: str = "event") -> dict:
@@ -87,7 +86,7 @@ class SSE:
     def close(self) -> None:
         try:
             self.resp.close()
-        except Exception:  # noqa: BLE001
+        except Exception:
             pass
 
 
@@ -226,7 +225,7 @@ def test_broken_yaml_keeps_last_image_and_recovers(session_factory, scene_file, 
 
 
 def test_delete_and_recreate_is_followed(session_factory, scene_file):
-    s, sse = session_factory(scene_file)
+    _s, sse = session_factory(scene_file)
     sse.wait(version_at_least(1))
 
     write_atomic(scene_file, scene_text(color=(0.9, 0.9, 0.1)))       # rename over the file

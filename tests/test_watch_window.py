@@ -9,7 +9,6 @@ import sys
 import time
 
 import pytest
-
 from conftest import require
 
 SCENE = """\
@@ -24,7 +23,7 @@ def xdisplay(xvfb_display):
     try:
         import glfw  # noqa: F401
         from Xlib import display
-    except Exception:  # noqa: BLE001 - ImportError, or glfw failing to load its library
+    except Exception:
         require(False, "glfw and python-xlib are missing: pip install -e '.[test]'")
     d = display.Display(xvfb_display)
     yield xvfb_display, d
@@ -78,6 +77,6 @@ def test_window_shows_frames_updates_and_reports_errors(xdisplay, tmp_path):
         assert proc.poll() is None
     finally:
         proc.terminate()
-        out, err = proc.communicate(timeout=20)
+        _out, err = proc.communicate(timeout=20)
     assert proc.returncode == 0, err
     assert "Traceback" not in err

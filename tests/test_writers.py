@@ -16,10 +16,9 @@ from ggl_cli.writers.image import write_image
 def test_failure_inside_the_write_keeps_the_old_file(tmp_path):
     target = tmp_path / "out.png"
     target.write_bytes(b"old")
-    with pytest.raises(RuntimeError):
-        with atomic_file(target) as fh:
-            fh.write(b"half")
-            raise RuntimeError("boom")
+    with pytest.raises(RuntimeError), atomic_file(target) as fh:
+        fh.write(b"half")
+        raise RuntimeError("boom")
     assert target.read_bytes() == b"old"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out.png"]
 

@@ -7,9 +7,9 @@ format's steps around its cache.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
 
 from ..errors import Warnings
 from .meshdata import MeshData

@@ -66,7 +66,7 @@ def _render_scene(scene: str) -> Outcome:
         return (scene, 0, str(target), [w.format() for w in warnings])
     except GglError as exc:
         return (scene, exc.exit_code, exc.format(), [])
-    except Exception as exc:  # noqa: BLE001 - one broken scene must not stop the batch
+    except Exception as exc:
         return (scene, 3, f"{scene}: internal error: {type(exc).__name__}: {exc}", [])
 
 
@@ -78,10 +78,9 @@ def _crashed(scene: str, exc: BaseException) -> Outcome:
 def _run_pool(names: list[str], jobs: int, initargs: tuple) -> dict[str, Outcome | BaseException]:
     """Render ``names`` in ``jobs`` spawned workers; a scene lost to a crash maps to the exception."""
     import multiprocessing as mp
+    import os
     from concurrent.futures import ProcessPoolExecutor
     from concurrent.futures.process import BrokenProcessPool
-
-    import os
     out: dict[str, Outcome | BaseException] = {}
     lp_threads = max(1, (os.cpu_count() or 1) // jobs)
     pool = ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn"),
@@ -144,7 +143,7 @@ def run_batch(scenes: list[Path], out_dir: Path, jobs: int, stats: bool, strict:
     seconds = time.perf_counter() - t0
     failed = 0
     worst = 0
-    for scene, code, text, warnings in results:
+    for _scene, code, text, warnings in results:
         for w in warnings:
             typer.echo(f"warning: {w}", err=True)
         if code:

@@ -21,7 +21,7 @@ def set_debug(on: bool) -> None:
     _DEBUG["on"] = bool(on)
 
 
-def fail(exc: BaseException) -> "typer.Exit":
+def fail(exc: BaseException) -> typer.Exit:
     """Print an error the contract's way and return the Exit to raise."""
     if _DEBUG["on"]:
         import traceback

@@ -10,7 +10,6 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
-from typing import Optional
 
 import typer
 
@@ -22,8 +21,8 @@ def _fmt(x: float | None, spec: str, none: str = "n/a") -> str:
 def diff(
     a: Path = typer.Argument(..., help="the new image"),
     b: Path = typer.Argument(..., help="the reference image (golden)"),
-    output: Optional[Path] = typer.Option(None, "-o", "--output", help="write the difference x10 as PNG"),
-    mask: Optional[Path] = typer.Option(None, "--mask", help="write failing pixels in red over the dimmed reference"),
+    output: Path | None = typer.Option(None, "-o", "--output", help="write the difference x10 as PNG"),
+    mask: Path | None = typer.Option(None, "--mask", help="write failing pixels in red over the dimmed reference"),
     threshold: int = typer.Option(5, "--threshold", min=0, max=255,
                                   help="a pixel fails when a channel differs by more than N/255"),
     max_failed: float = typer.Option(0.001, "--max-failed", min=0.0, max=1.0,
@@ -40,9 +39,9 @@ def diff(
         tol = Tolerance(pixel_threshold=threshold, max_failed_fraction=max_failed)
         out = diff_files(a, b, tol, diff_out=output, mask_out=mask, flip=not no_flip)
     except GglError as exc:
-        raise fail(exc)
-    except Exception as exc:  # noqa: BLE001
-        raise fail(exc)
+        raise fail(exc) from None
+    except Exception as exc:
+        raise fail(exc) from None
     c = out.compare
     if as_json:
         m = c.metrics()

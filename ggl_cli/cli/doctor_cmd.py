@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-from typing import Any, Optional
+from typing import Any
 
 import typer
 
@@ -44,7 +44,7 @@ def _print_report(d: dict[str, Any]) -> None:
 
 def doctor(
     as_json: bool = typer.Option(False, "--json", help="print the findings as JSON"),
-    backend: Optional[str] = typer.Option(None, "--backend", help="probe only this backend (egl or x11)"),
+    backend: str | None = typer.Option(None, "--backend", help="probe only this backend (egl or x11)"),
     timeout: float = typer.Option(PROBE_TIMEOUT_S, "--timeout", min=1.0,
                                   help="seconds one backend probe may take"),
 ) -> None:
@@ -57,8 +57,8 @@ def doctor(
     try:
         d = diagnose((backend.lower(),) if backend else BACKENDS, timeout,
                      backend.lower() if backend else None)
-    except Exception as exc:  # noqa: BLE001
-        raise fail(exc)
+    except Exception as exc:
+        raise fail(exc) from None
     if as_json:
         typer.echo(json.dumps(d, indent=2))
     else:

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import List, Optional
 
 import typer
 
@@ -30,9 +29,9 @@ def _root(debug: bool = typer.Option(False, "--debug", help="show tracebacks for
 
 @app.command()
 def render(
-    scenes: List[Path] = typer.Argument(..., help="scene files (several with --out-dir)"),
-    output: Optional[Path] = typer.Option(None, "-o", "--output", help="output image (.png or .jpg)"),
-    out_dir: Optional[Path] = typer.Option(None, "--out-dir", help="batch: write DIR/<scene-stem>.png"),
+    scenes: list[Path] = typer.Argument(..., help="scene files (several with --out-dir)"),
+    output: Path | None = typer.Option(None, "-o", "--output", help="output image (.png or .jpg)"),
+    out_dir: Path | None = typer.Option(None, "--out-dir", help="batch: write DIR/<scene-stem>.png"),
     jobs: int = typer.Option(1, "--jobs", "-j", min=1, max=64, help="batch worker processes"),
     stats: bool = typer.Option(False, "--stats", help="print uploads, reuse, culling and draw counts"),
     strict: bool = typer.Option(False, "--strict", help="treat asset warnings as errors"),
@@ -46,17 +45,17 @@ def render(
     try:
         code = run_render(scenes, output, out_dir, jobs, stats, strict, not no_cache)
     except GglError as exc:
-        raise fail(exc)
+        raise fail(exc) from None
     except typer.Exit:
         raise
-    except Exception as exc:  # noqa: BLE001 - the CLI's last line of defence
-        raise fail(exc)
+    except Exception as exc:
+        raise fail(exc) from None
     raise typer.Exit(code)
 
 
 @app.command()
 def check(
-    scenes: List[Path] = typer.Argument(..., help="scene files to validate"),
+    scenes: list[Path] = typer.Argument(..., help="scene files to validate"),
     strict: bool = typer.Option(False, "--strict", help="treat asset warnings as errors"),
     no_cache: bool = typer.Option(False, "--no-cache", help="bypass the on-disk mesh cache"),
 ) -> None:
@@ -71,7 +70,7 @@ def check(
         except GglError as exc:
             fail(exc)
             code = max(code, exc.exit_code)
-        except Exception as exc:  # noqa: BLE001
+        except Exception as exc:
             fail(exc)
             code = 3
     raise typer.Exit(code)

@@ -9,7 +9,6 @@ OpenGL. Scene errors do not stop the run; the highest code wins at the end.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import List, Optional
 
 import typer
 
@@ -40,19 +39,20 @@ def _print_run(run) -> None:
 
 
 def test(
-    scenes: List[Path] = typer.Argument(..., help="scene files, or directories of *.yaml scenes"),
+    scenes: list[Path] = typer.Argument(..., help="scene files, or directories of *.yaml scenes"),
     goldens: Path = typer.Option(..., "--goldens", "-g", help="folder of golden PNGs (DIR/<scene-stem>.png)"),
-    update: bool = typer.Option(False, "--update", help="write missing and failing goldens (passing ones are left alone)"),
-    threshold: Optional[int] = typer.Option(None, "--threshold", min=0, max=255,
+    update: bool = typer.Option(False, "--update",
+                                help="write missing and failing goldens (passing ones are left alone)"),
+    threshold: int | None = typer.Option(None, "--threshold", min=0, max=255,
                                             help="a pixel fails when a channel differs by more than N/255 "
                                                  "(default: the scene's test: block, else 5)"),
-    max_failed: Optional[float] = typer.Option(None, "--max-failed", min=0.0, max=1.0,
+    max_failed: float | None = typer.Option(None, "--max-failed", min=0.0, max=1.0,
                                                help="a scene fails when more than this fraction of pixels fail "
                                                     "(default: the scene's test: block, else 0.001)"),
-    report: Optional[Path] = typer.Option(None, "--report", help="write DIR/report.html and DIR/results.json "
+    report: Path | None = typer.Option(None, "--report", help="write DIR/report.html and DIR/results.json "
                                           "(default: ggl-report/, only when a scene did not pass)"),
     no_report: bool = typer.Option(False, "--no-report", help="never write the HTML/JSON report"),
-    junit: Optional[Path] = typer.Option(None, "--junit", help="write JUnit XML to FILE"),
+    junit: Path | None = typer.Option(None, "--junit", help="write JUnit XML to FILE"),
     renderer_goldens: bool = typer.Option(False, "--renderer-goldens",
                                           help="look in DIR/<renderer-slug>/ first, then DIR/; --update "
                                                "writes into DIR/<renderer-slug>/"),
@@ -67,8 +67,7 @@ def test(
     if report is not None and no_report:
         raise fail(OptionError("use either --report DIR or --no-report, not both"))
     try:
-        from ..golden.runner import (DEFAULT_REPORT_DIR, GoldenRunner, TestOptions, expand_scenes,
-                                     write_outputs)
+        from ..golden.runner import DEFAULT_REPORT_DIR, GoldenRunner, TestOptions, expand_scenes, write_outputs
         options = TestOptions(goldens=goldens, update=update, threshold=threshold,
                               max_failed=max_failed, renderer_goldens=renderer_goldens,
                               strict=strict, use_cache=not no_cache)
@@ -89,9 +88,9 @@ def test(
         exit_ = fail(exc)
         if exc.exit_code == 3:
             typer.echo("(run `ggl doctor` to see what this machine's OpenGL lacks)", err=True)
-        raise exit_
-    except Exception as exc:  # noqa: BLE001 - the CLI's last line of defence
-        raise fail(exc)
+        raise exit_ from None
+    except Exception as exc:
+        raise fail(exc) from None
     if written.report is not None:
         typer.echo(f"report: {written.report}", err=True)
     if written.junit is not None:

@@ -53,7 +53,8 @@ def batch(b: FrameBuilder, shown: np.ndarray) -> list[DrawItem]:
         mid = material_ids.setdefault(kind.material, len(material_ids))
         items.append(DrawItem(names=_pick(b.names, idx), mesh=kind.mesh, program=kind.program, state=kind.state,
                               transforms=transforms, bounds=bounds, layout=kind.layout,
-                              textures=surface_textures(kind.material), uniforms=surface_uniforms(kind.material, kind.program),
+                              textures=surface_textures(kind.material),
+                              uniforms=surface_uniforms(kind.material, kind.program),
                               sort_key=(kind.program.defines, mid, depth)))
     items.sort(key=lambda it: it.sort_key)
     return items

@@ -15,8 +15,17 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..assets.library import AssetLibrary
-from ..renderlist import (CameraData, DrawItem, MaterialParams, MeshRef, Pass, ProgramKey, RenderState, Target,
-                          VertexLayout)
+from ..renderlist import (
+    CameraData,
+    DrawItem,
+    MaterialParams,
+    MeshRef,
+    Pass,
+    ProgramKey,
+    RenderState,
+    Target,
+    VertexLayout,
+)
 from ..schema.validate import ParsedScene
 from .evaluate import Instant
 from .materials import Materials

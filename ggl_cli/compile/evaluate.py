@@ -15,9 +15,9 @@ clock, so any frame can be compiled alone.
 from __future__ import annotations
 
 import operator
+from collections.abc import Mapping
 from dataclasses import dataclass
 from itertools import chain
-from typing import Mapping
 
 import numpy as np
 

@@ -4,7 +4,8 @@ with colour * intensity, unit directions and the spot cones as cosines of the ha
 from __future__ import annotations
 
 import math
-from typing import Any, Iterable
+from collections.abc import Iterable
+from typing import Any
 
 import numpy as np
 

@@ -4,8 +4,8 @@ mode; and a material's per-draw uniforms and texture slots."""
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Mapping
 
 from ..assets.library import AssetLibrary
 from ..renderlist import MAX_LIGHTS, MaterialParams, ProgramKey, TextureBinding, TextureRef, UniformValue

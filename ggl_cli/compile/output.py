@@ -5,8 +5,18 @@ resolves MSAA in linear light and encodes to 8 bits (sRGB curve or plain clamp) 
 
 from __future__ import annotations
 
-from ..renderlist import (DrawItem, Pass, PassData, ProgramKey, RenderList, Target, TargetDesc, TargetRef,
-                          TextureBinding, fullscreen_item)
+from ..renderlist import (
+    DrawItem,
+    Pass,
+    PassData,
+    ProgramKey,
+    RenderList,
+    Target,
+    TargetDesc,
+    TargetRef,
+    TextureBinding,
+    fullscreen_item,
+)
 from .builder import FrameBuilder
 from .lights import light_set
 
@@ -15,8 +25,12 @@ OUTPUT = "output"
 
 
 def encode_program(samples: int, color_space: str) -> ProgramKey:
-    defines = ((("SAMPLES", str(samples)),) if samples > 1 else ()) + ((("SRGB", "1"),) if color_space == "srgb" else ())
-    return ProgramKey("encode", defines)
+    defines: list[tuple[str, str]] = []
+    if samples > 1:
+        defines.append(("SAMPLES", str(samples)))
+    if color_space == "srgb":
+        defines.append(("SRGB", "1"))
+    return ProgramKey("encode", tuple(defines))
 
 
 def build(b: FrameBuilder, items: list[DrawItem], culled: tuple) -> RenderList:

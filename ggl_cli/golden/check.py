@@ -28,15 +28,13 @@ import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Union
+from typing import Any
 
 import numpy as np
 
 from ggl_cli.errors import GglError
-from ggl_cli.golden.compare import (CompareResult, Tolerance, as_image, compare_images,
-                                    load_png, png_bytes)
-from ggl_cli.golden.metadata import (atomic_write_bytes, encode_png_with_metadata,
-                                     read_png_metadata, renderer_mismatch)
+from ggl_cli.golden.compare import CompareResult, Tolerance, as_image, compare_images, load_png, png_bytes
+from ggl_cli.golden.metadata import atomic_write_bytes, encode_png_with_metadata, read_png_metadata, renderer_mismatch
 
 #: The failure files of a failing check, in the order written: ``<name>.<kind>.png``.
 FAILURE_KINDS: tuple[str, ...] = ("new", "diff", "mask")
@@ -52,7 +50,7 @@ UPDATE_MODES: tuple[str, ...] = (UPDATE_NEVER, UPDATE_FAILING, UPDATE_ALWAYS)
 #: Every status a check can end in (the same words as a report's scene statuses).
 CHECK_STATUSES: tuple[str, ...] = ("pass", "fail", "missing", "updated", "error")
 
-UpdateMode = Union[bool, str]
+UpdateMode = bool | str
 
 
 # -- names --------------------------------------------------------------------------------
@@ -242,6 +240,18 @@ def check_golden(actual: np.ndarray, golden: str | Path | Sequence[str | Path],
                   failure_files=files)
 
 
-__all__ = ["CHECK_STATUSES", "FAILURE_KINDS", "GoldenCheck", "UPDATE_ALWAYS", "UPDATE_FAILING",
-           "UPDATE_MODES", "UPDATE_NEVER", "check_golden", "failure_paths", "frame_name",
-           "golden_file", "safe_name", "write_failure_files"]
+__all__ = [
+    "CHECK_STATUSES",
+    "FAILURE_KINDS",
+    "UPDATE_ALWAYS",
+    "UPDATE_FAILING",
+    "UPDATE_MODES",
+    "UPDATE_NEVER",
+    "GoldenCheck",
+    "check_golden",
+    "failure_paths",
+    "frame_name",
+    "golden_file",
+    "safe_name",
+    "write_failure_files",
+]

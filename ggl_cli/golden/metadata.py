@@ -20,8 +20,8 @@ import numpy as np
 
 from ggl_cli.errors import AssetError
 from ggl_cli.golden.compare import as_image
-
-from ggl_cli.writers.image import PNG_COMPRESS_LEVEL, PNG_TEXT_ORDER as GOLDEN_KEYS  # noqa: F401 (re-exported)
+from ggl_cli.writers.image import PNG_COMPRESS_LEVEL  # noqa: F401 (re-exported)
+from ggl_cli.writers.image import PNG_TEXT_ORDER as GOLDEN_KEYS  # noqa: F401 (re-exported)
 
 
 def atomic_write_bytes(path: str | Path, data: bytes) -> Path:

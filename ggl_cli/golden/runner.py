@@ -18,9 +18,10 @@ from __future__ import annotations
 
 import re
 import time
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Iterable, Sequence
+from typing import TYPE_CHECKING
 
 from ggl_cli.errors import GglError, GpuUnavailable, OptionError
 from ggl_cli.golden.compare import Tolerance
@@ -99,7 +100,7 @@ def tolerance_for(settings: object | None, threshold: int | None = None,
     return Tolerance(pixel_threshold=pt, max_failed_fraction=mf)
 
 
-def golden_metadata(renderer: "Renderer", scene: Path) -> dict[str, str]:
+def golden_metadata(renderer: Renderer, scene: Path) -> dict[str, str]:
     """What a golden records: ``renderer``, ``gl_version``, ``ggl_version``, ``scene`` (the
     same text chunks every image ggl writes carries: :func:`ggl_cli.pipeline.output_metadata`)."""
     from ggl_cli.pipeline import output_metadata
@@ -134,7 +135,7 @@ class TestRun:
 
     __test__ = False
 
-    results: list["SceneResult"]
+    results: list[SceneResult]
     codes: list[int]                 # per result: 0, 1 (fail/missing) or the error's exit code
     renderer: str
     gl_version: str
@@ -159,7 +160,7 @@ class TestRun:
 class GoldenRunner:
     """Tests scenes against goldens with one warm renderer (pass one in to share it)."""
 
-    def __init__(self, options: TestOptions, renderer: "Renderer | None" = None):
+    def __init__(self, options: TestOptions, renderer: Renderer | None = None):
         self.options = options
         self._own = renderer is None
         if renderer is None:
@@ -171,7 +172,7 @@ class GoldenRunner:
         if self._own:
             self.renderer.release()
 
-    def __enter__(self) -> "GoldenRunner":
+    def __enter__(self) -> GoldenRunner:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -211,7 +212,7 @@ class GoldenRunner:
                        gl_version=info.version, slug=renderer_slug(info.renderer),
                        warnings=warnings, seconds=time.perf_counter() - t0)
 
-    def test_scene(self, scene: Path) -> tuple["SceneResult", int, list[str]]:
+    def test_scene(self, scene: Path) -> tuple[SceneResult, int, list[str]]:
         """One scene: ``(result, exit code contribution, asset warnings)``."""
         from ggl_cli.golden.report import SceneResult
         from ggl_cli.pipeline import load_scene
@@ -235,7 +236,7 @@ class GoldenRunner:
             raise
         except GglError as exc:
             return error(exc, exc.exit_code)
-        except Exception as exc:  # noqa: BLE001 - one broken scene must not stop the run
+        except Exception as exc:
             return error(exc, 3)
         warns = [w.format() for w in result.warnings]
         meta = golden_metadata(self.renderer, scene)
@@ -243,8 +244,8 @@ class GoldenRunner:
         r.duration_s = time.perf_counter() - t0
         return r, code, warns
 
-    def judge(self, scene: Path, pixels: "np.ndarray", meta: dict[str, str], tol: Tolerance,
-              candidates: list[Path]) -> tuple["SceneResult", int]:
+    def judge(self, scene: Path, pixels: np.ndarray, meta: dict[str, str], tol: Tolerance,
+              candidates: list[Path]) -> tuple[SceneResult, int]:
         """Compare a render with its golden (and update it when asked)."""
         return judge_image(scene.stem, pixels, meta, tol, candidates,
                            self.golden_target(scene.stem), update=self.options.update,
@@ -258,9 +259,9 @@ def _first_existing(paths: Iterable[Path]) -> Path | None:
     return None
 
 
-def judge_image(name: str, pixels: "np.ndarray", meta: dict[str, str], tol: Tolerance,
+def judge_image(name: str, pixels: np.ndarray, meta: dict[str, str], tol: Tolerance,
                 candidates: Sequence[Path], target: Path, *, update: bool,
-                scene: Path | None = None) -> tuple["SceneResult", int]:
+                scene: Path | None = None) -> tuple[SceneResult, int]:
     """The verdict on one image against its golden (first existing of ``candidates``), as
     a report row: :func:`ggl_cli.golden.check.check_golden` does the work (byte-equal fast
     path, comparison under ``tol``; with ``update``, a missing, unreadable or failing
@@ -288,7 +289,7 @@ def judge_image(name: str, pixels: "np.ndarray", meta: dict[str, str], tol: Tole
 
 
 def run_golden_tests(inputs: Sequence[str | Path], options: TestOptions,
-                     renderer: "Renderer | None" = None) -> TestRun:
+                     renderer: Renderer | None = None) -> TestRun:
     """Expand ``inputs`` and test every scene; the Python API behind ``ggl test``."""
     scenes = expand_scenes(inputs)
     with GoldenRunner(options, renderer) as runner:
@@ -327,7 +328,7 @@ def write_outputs(run: TestRun, report_dir: Path | None, junit: Path | None, *,
 class DiffOutcome:
     """``ggl diff``'s comparison of ``actual`` (A) with the reference ``expected`` (B)."""
 
-    compare: "CompareResult"
+    compare: CompareResult
     flip_mean: float | None
     diff_path: Path | None = None
     mask_path: Path | None = None

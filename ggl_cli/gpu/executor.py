@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import OptionError, RenderFailure
-from ..renderlist import DrawItem, Pass, RenderList, TargetRef, TextureRef, graph_problems
+from ..renderlist import DrawItem, Pass, RenderList, TextureRef, graph_problems
 from . import passdata, shader_source
 from .context import create_context, gpu_info, output_limit_problems
 from .resources import ResourceManager
@@ -74,7 +74,7 @@ class Executor:
         self._released = False
 
     # -- lifecycle -------------------------------------------------------------------------
-    def __enter__(self) -> "Executor":
+    def __enter__(self) -> Executor:
         return self
 
     def __exit__(self, *exc) -> None:

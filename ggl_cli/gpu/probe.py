@@ -30,8 +30,9 @@ def _check(fn) -> dict[str, Any]:
     try:
         detail = fn()
         return {"ok": True, "detail": detail or ""}
-    except Exception as exc:  # noqa: BLE001 - every failure is a finding
-        return {"ok": False, "detail": f"{type(exc).__name__}: {str(exc).strip().splitlines()[0] if str(exc).strip() else ''}"}
+    except Exception as exc:
+        text = str(exc).strip()
+        return {"ok": False, "detail": f"{type(exc).__name__}: {text.splitlines()[0] if text else ''}"}
 
 
 def probe(backend: str) -> dict[str, Any]:
@@ -49,7 +50,7 @@ def probe(backend: str) -> dict[str, Any]:
     except GglError as exc:
         out["error"] = exc.format()
         return out
-    except Exception as exc:  # noqa: BLE001
+    except Exception as exc:
         out["error"] = f"{type(exc).__name__}: {exc}"
         return out
     try:
@@ -133,7 +134,7 @@ def probe_main(backend: str) -> None:
     """Entry of the child process: print the probe as one JSON line."""
     try:
         result = probe(backend)
-    except Exception as exc:  # noqa: BLE001
+    except Exception as exc:
         result = {"backend": backend, "ok": False, "error": f"{type(exc).__name__}: {exc}"}
     sys.stdout.write("GGL-DOCTOR " + json.dumps(result) + "\n")
     sys.stdout.flush()

@@ -3,8 +3,9 @@ resource manager; three.js WebGLPrograms' usedTimes). One instance per resource 
 
 from __future__ import annotations
 
+from collections.abc import Callable, Hashable
 from dataclasses import dataclass, field
-from typing import Callable, Generic, Hashable, TypeVar
+from typing import Generic, TypeVar
 
 T = TypeVar("T")
 

@@ -75,7 +75,7 @@ def _condition(expr: str, defined: set[str]) -> bool:
     py = re.sub(r"!(?!=)", " not ", py)
     if not re.fullmatch(r"[\sA-Za-z()]*", py) or set(re.findall(r"\w+", py)) - {"True", "False", "and", "or", "not"}:
         return True                     # an expression this reader does not evaluate: keep the text
-    return bool(eval(py, {"__builtins__": {}}))   # noqa: S307 - only True/False/and/or/not remain
+    return bool(eval(py, {"__builtins__": {}}))
 
 
 def active_text(text: str) -> str:
@@ -111,7 +111,8 @@ def active_text(text: str) -> str:
     return "\n".join(out)
 
 
-_INPUT = re.compile(r"^\s*(?:layout\s*\([^)]*\)\s*)?in\s+(?:(?:lowp|mediump|highp|flat|smooth)\s+)*(\w+)\s+(\w+)\s*;", re.M)
+_INPUT = re.compile(r"^\s*(?:layout\s*\([^)]*\)\s*)?in\s+(?:(?:lowp|mediump|highp|flat|smooth)\s+)*(\w+)\s+(\w+)\s*;",
+                    re.M)
 
 
 @functools.lru_cache(maxsize=128)

@@ -32,13 +32,12 @@ class GpuTarget:
     face_color: object | None = None  # cube targets: the 2D colour texture a face is drawn into
 
     @classmethod
-    def create(cls, ctx, desc: TargetDesc) -> "GpuTarget":
+    def create(cls, ctx, desc: TargetDesc) -> GpuTarget:
         size = (desc.width, desc.height)
         ms = desc.samples if desc.samples > 1 else 0
-        if desc.kind == "cube":
-            if ms or desc.color is None or desc.sampled_depth or desc.width != desc.height:
+        if desc.kind == "cube" and (ms or desc.color is None or desc.sampled_depth or desc.width != desc.height):
                 raise RenderFailure(f"cube target {desc}: needs a square colour target, one sample, "
-                                    f"no sampled depth")
+                                f"no sampled depth")
         color = face = depth = None
         try:
             if desc.color is not None:

@@ -12,9 +12,10 @@ assets read in turn: each OBJ's MTL files and their textures.
 from __future__ import annotations
 
 import os
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 from .paths import resolve_relative
 

@@ -81,7 +81,7 @@ class Handler(BaseHTTPRequestHandler):
     sys_version = ""
     protocol_version = "HTTP/1.1"
 
-    def log_message(self, format, *args):  # noqa: A002 - silence the per-request log
+    def log_message(self, format, *args):
         pass
 
     # -- helpers ------------------------------------------------------------------------
@@ -164,7 +164,7 @@ class Handler(BaseHTTPRequestHandler):
                 if snap["seq"] != seq:
                     seq = snap["seq"]
                     data = json.dumps(snap, separators=(",", ":"))
-                    self.wfile.write(f"id: {seq}\ndata: {data}\n\n".encode("utf-8"))
+                    self.wfile.write(f"id: {seq}\ndata: {data}\n\n".encode())
                     self.wfile.flush()
                 new = state.wait(seq, timeout=SSE_KEEPALIVE_S)
                 if new == seq and not state.closed:
@@ -194,7 +194,7 @@ class WatchServer:
             h = f"[{h}]"
         return f"http://{h}:{self.port}/"
 
-    def start(self) -> "WatchServer":
+    def start(self) -> WatchServer:
         self._thread = threading.Thread(target=self.httpd.serve_forever, kwargs={"poll_interval": 0.2},
                                         name="ggl-watch-http", daemon=True)
         self._thread.start()
@@ -223,5 +223,5 @@ def _bind(state: WatchState, host: str, port: int | None, title: str) -> _Server
     try:
         return _Server((host, 0), Handler, state, title)
     except OSError:
-        raise last or OSError("no free port")
+        raise (last or OSError("no free port")) from None
 

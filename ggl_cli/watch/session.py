@@ -16,8 +16,8 @@ import os
 import sys
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 from ..errors import OptionError
 from .server import WatchServer, is_loopback
@@ -65,7 +65,7 @@ class WatchSession:
     def url(self) -> str:
         return self.server.url if self.server else ""
 
-    def start(self) -> "WatchSession":
+    def start(self) -> WatchSession:
         title = str(self.target)
         self.server = WatchServer(self.state, self.host, self.port, title=title)   # fail early
         self.server.start()
@@ -89,7 +89,7 @@ class WatchSession:
         self.state.close()
         self.worker.stop()
 
-    def __enter__(self) -> "WatchSession":
+    def __enter__(self) -> WatchSession:
         return self.start()
 
     def __exit__(self, *exc) -> None:
@@ -185,7 +185,7 @@ def cli_entry(target: Path, port: int = 0, host: str = "127.0.0.1", open_browser
             from .window import run_window
             try:
                 run_window(session.state, session.stop_event)
-            except Exception as exc:  # noqa: BLE001 - the browser preview keeps working
+            except Exception as exc:
                 print(f"ggl watch --window: {type(exc).__name__}: {exc}; the browser preview is at {url}",
                       file=sys.stderr, flush=True)
                 while True:

@@ -18,8 +18,8 @@ from __future__ import annotations
 import os
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 from .state import WatchState, file_signature
 
@@ -197,6 +197,6 @@ class FileWatcher(threading.Thread):
                     if time.monotonic() - last_check >= self.poll_s:
                         last_check = time.monotonic()
                         self.check()
-            except Exception as exc:  # noqa: BLE001 - e.g. a folder vanished while starting
+            except Exception as exc:
                 self.log(f"ggl watch: file watcher restarting: {type(exc).__name__}: {exc}", error=True)
                 self._stop_ev.wait(0.25)

@@ -27,12 +27,12 @@ def backend() -> str | None:
     try:
         import glfw  # noqa: F401
         return "glfw"
-    except Exception:  # noqa: BLE001 - ImportError, or the library failing to load
+    except Exception:
         pass
     try:
         import moderngl_window  # noqa: F401
         return "moderngl-window"
-    except Exception:  # noqa: BLE001
+    except Exception:
         return None
 
 

@@ -16,8 +16,8 @@ from __future__ import annotations
 import os
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 from ..errors import GglError
 from ..io.scene_files import declared_files
@@ -32,7 +32,7 @@ def referenced_files(scene_path: Path) -> set[Path]:
     try:
         import yaml
         data = yaml.safe_load(scene_path.read_text(encoding="utf-8"))
-    except Exception:  # noqa: BLE001 - broken YAML: nothing to learn
+    except Exception:
         return set()
     if not isinstance(data, dict):
         return set()
@@ -125,14 +125,14 @@ class RenderWorker(threading.Thread):
                         self._cond.notify_all()
                 try:
                     self.on_result(scene_id)
-                except Exception as exc:  # noqa: BLE001
+                except Exception as exc:
                     self.log(f"ggl watch: internal error after render: {exc}", error=True)
         finally:
             release = getattr(self.renderer, "release", None)
             if release is not None:
                 try:
                     release()
-                except Exception:  # noqa: BLE001
+                except Exception:
                     pass
 
     def render_one(self, scene_id: int) -> None:
@@ -158,7 +158,7 @@ class RenderWorker(threading.Thread):
             self.log(f"{slot.name}: error (keeping the last good image):\n"
                      + "\n".join("  " + ln for ln in lines), error=True)
             return
-        except Exception as exc:  # noqa: BLE001 - the watcher must never die on a scene
+        except Exception as exc:
             msg = f"{path}: internal error: {type(exc).__name__}: {exc}"
             extra = referenced_files(path) | slot.asset_files
             self.state.set_error(scene_id, [msg], extra, _signature({path} | extra, seen))

@@ -31,9 +31,17 @@ from .mtllib import attach_materials, scan_mtllibs
 from .text import MAX_OBJ_BYTES, read_obj_bytes
 from .vertices import AUTO_CREASE_DEGREES
 
-__all__ = ["PARSER_VERSION", "MAX_OBJ_BYTES", "MAX_FACE_CORNERS", "AUTO_CREASE_DEGREES",
-           "load_obj", "read_obj_bytes", "parse_obj_geometry", "attach_materials",
-           "scan_mtllibs"]
+__all__ = [
+    "AUTO_CREASE_DEGREES",
+    "MAX_FACE_CORNERS",
+    "MAX_OBJ_BYTES",
+    "PARSER_VERSION",
+    "attach_materials",
+    "load_obj",
+    "parse_obj_geometry",
+    "read_obj_bytes",
+    "scan_mtllibs",
+]
 
 #: Bump when the parser's output changes: the disk cache keys entries with it.
 PARSER_VERSION = 1

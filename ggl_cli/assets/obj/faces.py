@@ -14,8 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .text import (_INT_RE, _K_F, _Irregular, _Lines, _Text, _decode, _gather, _line_bytes,
-                   _spaces_per_line)
+from .text import _INT_RE, _K_F, _decode, _gather, _Irregular, _line_bytes, _Lines, _spaces_per_line, _Text
 
 MAX_FACE_CORNERS = 65536               # "absurd" polygons are refused
 

@@ -17,11 +17,9 @@ from ...errors import AssetError, Warnings
 from ..meshdata import MeshData
 from .faces import _ABSENT, _FaceBucket, _parse_face_line, _parse_faces
 from .records import _parse_numeric_records, _parse_other
-from .text import (_K_V, _K_VN, _K_VT, _Irregular, _Text, _first_error, _line_bytes,
-                   _line_table, _prepare)
+from .text import _K_V, _K_VN, _K_VT, _first_error, _Irregular, _line_bytes, _line_table, _prepare, _Text
 from .triangulate import _triangulate
 from .vertices import _build_vertices
-
 
 # ----------------------------------------------------------------------------- geometry
 
@@ -50,9 +48,9 @@ def _parse(t: _Text, warnings: Warnings) -> tuple[MeshData, list[tuple[int, str]
     p = t.path
     lines = _line_table(t)
     errors: list[tuple[int, str]] = []
-    vvals, vcnt, vidx = _parse_numeric_records(t, lines, _K_V, (3, 4, 6, 7), b"v", errors)
-    tvals, tcnt, tidx = _parse_numeric_records(t, lines, _K_VT, (1, 2, 3), b"vt", errors)
-    nvals, ncnt, nidx = _parse_numeric_records(t, lines, _K_VN, (3,), b"vn", errors)
+    vvals, vcnt, _vidx = _parse_numeric_records(t, lines, _K_V, (3, 4, 6, 7), b"v", errors)
+    tvals, tcnt, _tidx = _parse_numeric_records(t, lines, _K_VT, (1, 2, 3), b"vt", errors)
+    nvals, _ncnt, _nidx = _parse_numeric_records(t, lines, _K_VN, (3,), b"vn", errors)
     buckets = _parse_faces(t, lines, errors)
     state = _parse_other(t, lines, warnings, errors)
     err = _first_error(errors)

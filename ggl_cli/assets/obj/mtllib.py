@@ -15,7 +15,6 @@ from ...errors import Warnings
 from ..meshdata import MeshData, MtlMaterial
 from .text import _decode
 
-
 # ----------------------------------------------------------------------------- mtllib
 
 def scan_mtllibs(data: bytes) -> list[tuple[int, str]]:

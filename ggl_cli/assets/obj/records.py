@@ -15,8 +15,22 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...errors import Warnings
-from .text import (_INT_RE, _K_COMMENT, _K_EMPTY, _K_OTHER, _K_V, _K_VN, _K_VT, _Irregular,
-                   _Lines, _Text, _decode, _gather, _line_bytes, _spaces_per_line)
+from .text import (
+    _INT_RE,
+    _K_COMMENT,
+    _K_EMPTY,
+    _K_OTHER,
+    _K_V,
+    _K_VN,
+    _K_VT,
+    _decode,
+    _gather,
+    _Irregular,
+    _line_bytes,
+    _Lines,
+    _spaces_per_line,
+    _Text,
+)
 
 _KIND_NAME = {_K_V: "vertex (v)", _K_VT: "texture coordinate (vt)", _K_VN: "normal (vn)"}
 

@@ -72,7 +72,7 @@ class _Text:
     def error(self, i: int, msg: str) -> AssetError:
         return AssetError.at(self.path, msg, line=self.lineno(i))
 
-    def normalise(self) -> "_Text":
+    def normalise(self) -> _Text:
         d = self.data
         if b" #" in d:                                   # comments after a record
             d = _INLINE_COMMENT_RE.sub(b"", d)

@@ -203,18 +203,17 @@ def _unique_corners(v, t, slot, nv, nt, ns) -> tuple[np.ndarray, np.ndarray]:
         tbl[v] = attr
         return np.array_equal(tbl[v], attr)
 
-    if functional(t):
-        if functional(slot):
-            vid, k = _dense(v)
-            first = np.empty(k, np.int64)
-            first[vid] = np.arange(C)
-            return vid, first
+    if functional(t) and functional(slot):
+        vid, k = _dense(v)
+        first = np.empty(k, np.int64)
+        first[vid] = np.arange(C)
+        return vid, first
     # general path: combine the triple into one int64 key (in two steps if it would overflow)
     k1 = v.astype(np.int64) * (nt + 1) + (t + 1)
     if (nv + 1) * (nt + 1) * (ns + 1) < 2 ** 62:
         key = k1 * (ns + 1) + slot
     else:
-        r1, n1 = _dense(k1)
+        r1, _n1 = _dense(k1)
         key = r1 * (ns + 1) + slot
-    u, first, inv = np.unique(key, return_index=True, return_inverse=True)
+    _u, first, inv = np.unique(key, return_index=True, return_inverse=True)
     return inv.reshape(-1), first
