@@ -91,7 +91,10 @@ def main(argv=None) -> int:
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--size", default=None, help="WxH to render every scene at instead")
     args = ap.parse_args(argv)
-    size = tuple(int(v) for v in args.size.lower().split("x")) if args.size else None
+    size: tuple[int, int] | None = None
+    if args.size:
+        dims = [int(v) for v in args.size.lower().split("x")]
+        size = (dims[0], dims[1])
     with tempfile.TemporaryDirectory(prefix="ggl-bench-batch-") as d:
         tmp = Path(d)
         scenes, what = make_scenes(tmp, args.scenes, size)

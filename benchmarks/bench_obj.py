@@ -104,10 +104,11 @@ def worker(kind: str, path: str, cache_root: str, repeat: int) -> dict:
         import trimesh
         for _ in range(repeat):
             t = time.perf_counter()
-            m = trimesh.load(path, process=False)
+            tm = trimesh.load(path, process=False)
             times.append(time.perf_counter() - t)
-            tris = len(m.faces)
-            del m
+            assert isinstance(tm, trimesh.Trimesh), type(tm)   # one OBJ mesh (a Scene has no faces)
+            tris = len(tm.faces)
+            del tm
     return {"kind": kind, "times": times, "triangles": tris, "peak_mb": _status_mb("VmHWM"),
             "before_mb": before}
 

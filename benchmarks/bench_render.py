@@ -42,7 +42,8 @@ def timeit(fn, repeat: int, warmup: int = 2) -> float:
 
 def interleaved(a, b, repeat):
     """Median times of a and b, alternating runs so drift hits both equally."""
-    ta, tb = [], []
+    ta: list[float] = []
+    tb: list[float] = []
     for f in (a, b, a, b):
         f()
     for _ in range(repeat):
@@ -81,7 +82,9 @@ def bench_sphere(tmp: Path, repeat: int) -> float:
     parsed = load_scene(path)
     rl = compile_frame(parsed, r.library)
     item = rl.passes[0].items[0]
-    plain = PlainLoop(r.executor.ctx, mesh, item.transforms, pack(rl.passes[0].data), dict(item.uniforms),
+    pass_data = rl.passes[0].data
+    assert pass_data is not None                  # the scene pass carries camera and lights
+    plain = PlainLoop(r.executor.ctx, mesh, item.transforms, pack(pass_data), dict(item.uniforms),
                       item.program.defines, 1280, 720, 4)
     a = r.executor.execute(rl).pixels
     b = plain.frame()
@@ -130,7 +133,9 @@ def bench_cubes(tmp: Path, n: int, repeat: int) -> float:
     rl = compile_frame(parsed, r.library)
     assert rl.draw_count == 1, rl.draw_count
     item = rl.passes[0].items[0]
-    plain = PlainLoop(r.executor.ctx, cube(), item.transforms, pack(rl.passes[0].data), dict(item.uniforms),
+    pass_data = rl.passes[0].data
+    assert pass_data is not None                  # the scene pass carries camera and lights
+    plain = PlainLoop(r.executor.ctx, cube(), item.transforms, pack(pass_data), dict(item.uniforms),
                       item.program.defines, 640, 480, 4)
     same = np.array_equal(r.executor.execute(rl).pixels, plain.frame())
 

@@ -137,12 +137,15 @@ def run(n: int, scene_arg: str | None) -> dict:
             page.goto(s.url)
             page.wait_for_function("() => (window.__ggl.shown[0] || 0) >= 1", timeout=60_000)
             st = s.state.slot(0)
+            assert st is not None                   # a one-file session has scene 0
             if st.errors:
                 raise SystemExit(f"the scene does not render: {st.errors}")
             for i in range(n):
                 s.wait_idle(30)
                 time.sleep(0.25)                    # separate saves, well past the debounce
-                v = s.state.slot(0).version
+                slot = s.state.slot(0)
+                assert slot is not None
+                v = slot.version
                 text = edited(base, i)
                 t_save = time.time() * 1000.0
                 scene.write_text(text, encoding="utf-8")
@@ -150,6 +153,7 @@ def run(n: int, scene_arg: str | None) -> dict:
                 t_shown = page.evaluate(f"() => window.__ggl.frames.find(f => f.id === 0 && f.v === {v + 1}).t")
                 latencies.append(t_shown - t_save)
                 slot = s.state.slot(0)
+                assert slot is not None
                 render_ms.append(slot.seconds * 1000)
                 encode_ms.append(slot.encode_seconds * 1000)
             browser.close()

@@ -10,6 +10,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -17,6 +18,9 @@ from .assets.library import AssetLibrary
 from .errors import Diagnostic, OptionError, SceneError, Warnings
 from .renderlist import RenderList
 from .schema.validate import ParsedScene, parse_scene_file
+
+if TYPE_CHECKING:
+    from .gpu.executor import Executor
 
 
 @dataclass(eq=False)
@@ -81,10 +85,10 @@ class Renderer:
         self.warnings = Warnings(strict=strict)
         self.library = AssetLibrary(warnings=self.warnings, use_disk_cache=use_cache)
         self.backend = backend
-        self._executor = None
+        self._executor: Executor | None = None
 
     @property
-    def executor(self):
+    def executor(self) -> Executor:
         if self._executor is None:
             from .gpu.executor import Executor
             self._executor = Executor(self.library, backend=self.backend)

@@ -130,3 +130,14 @@ def watch_scene_text(color=(0.8, 0.1, 0.1), mesh: str = "cube", width: int = 96,
         "objects:\n"
         f"  - {{mesh: {mesh}, material: m, position: [0, 0.5, 0]}}\n"
     )
+
+
+_GPU_FIXTURES = {"renderer", "ggl_renderer", "render_dict", "ggl_scene_golden"}
+
+
+def pytest_collection_modifyitems(items):
+    """Mark every test that renders through a renderer fixture ``gpu`` (``-m 'not gpu'``
+    runs what needs no OpenGL)."""
+    for item in items:
+        if _GPU_FIXTURES & set(getattr(item, "fixturenames", ())):
+            item.add_marker(pytest.mark.gpu)

@@ -83,6 +83,7 @@ def test_same_stem_twice_is_bad_input(tmp_path, scenes):
     assert r.returncode == 2 and "same output name" in r.stderr
 
 
+@pytest.mark.slow
 def test_a_crashing_worker_costs_only_its_scene(tmp_path, scenes):
     """A scene whose render kills the worker (a stand-in for a GL driver crash, injected
     through sitecustomize in the workers only) fails; the other scenes are still written."""

@@ -3,6 +3,7 @@ works or raises a SceneError/AssetError with file:line diagnostics; never anythi
 
 from __future__ import annotations
 
+import pytest
 import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -56,6 +57,7 @@ def scenes(draw):
 
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(scenes())
+@pytest.mark.slow
 def test_any_scene_is_valid_or_a_located_error(tmp_path_factory, scene):
     path = tmp_path_factory.mktemp("fuzz") / "scene.yaml"
     text = yaml.safe_dump(scene, sort_keys=False)

@@ -310,6 +310,7 @@ def test_option_errors(tmp_path):
     assert res.exit_code == 2 and "same golden name" in out_of(res)
 
 
+@pytest.mark.browser
 def test_report_from_ggl_test_in_headless_chromium(tmp_path):
     executable = chromium()
     from playwright.sync_api import sync_playwright

@@ -241,6 +241,7 @@ def test_step_summary_unset_writes_nothing(tmp_path, monkeypatch, results):
 
 # -- the report in a real browser ---------------------------------------------------------
 
+@pytest.mark.browser
 def test_report_in_headless_chromium(tmp_path, results):
     executable = chromium()
     from playwright.sync_api import sync_playwright

@@ -6,6 +6,8 @@ must not disturb this session's renderer.
 
 from __future__ import annotations
 
+import pytest
+
 pytest_plugins = ["pytester"]
 
 SCENE_DICT = """
@@ -27,6 +29,7 @@ def _scene_test(color: str) -> str:
             "    assert result.pixels.shape == (30, 40, 3)\n")
 
 
+@pytest.mark.slow
 def test_scene_dict_golden_lifecycle(pytester):
     pytester.makepyfile(test_scene=_scene_test("[0.8, 0.2, 0.2]"))
     # no golden yet: the test fails and says how to make one
@@ -56,6 +59,7 @@ def test_scene_dict_golden_lifecycle(pytester):
     assert golden.read_bytes() == before
 
 
+@pytest.mark.slow
 def test_scene_file_next_to_the_test_and_its_test_block(pytester):
     scenes = pytester.mkdir("scenes")
     (scenes / "lamp.yaml").write_text(
@@ -92,6 +96,7 @@ def test_scene_file_next_to_the_test_and_its_test_block(pytester):
     res.stdout.fnmatch_lines(["*test_lamp_strict_after_tampering*", "*lamp.png differs*"])
 
 
+@pytest.mark.slow
 def test_image_fixture_and_bad_scenes(pytester):
     pytester.makepyfile(test_img="""
         import numpy as np

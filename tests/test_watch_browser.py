@@ -17,6 +17,8 @@ from conftest import watch_scene_text as scene_text
 
 from ggl_cli.watch.session import WatchSession
 
+pytestmark = pytest.mark.browser
+
 BROKEN_YAML = scene_text().replace("  m: {diffuse", "  m: diffuse: {diffuse")   # line 7
 BROKEN_LINE = 7
 

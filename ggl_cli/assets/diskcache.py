@@ -206,7 +206,7 @@ class MeshDiskCache:
             "groups": [[g.material, g.start, g.count] for g in mesh.groups],
             "links": [list(x) for x in links], "warnings": [list(x) for x in items],
         }
-        arrays = {
+        arrays: dict[str, np.ndarray] = {
             "positions": np.ascontiguousarray(mesh.positions, np.float32),
             "normals": np.ascontiguousarray(mesh.normals, np.float32),
             "uvs": np.ascontiguousarray(mesh.uvs, np.float32),
@@ -217,7 +217,7 @@ class MeshDiskCache:
             arrays["colors"] = np.ascontiguousarray(mesh.colors, np.float32)
         try:
             with atomic_file(self.entry_path(key), make_parents=True) as f:
-                np.savez(f, **arrays)
+                np.savez(f, allow_pickle=True, **arrays)   # the default, named: else mypy matches **arrays to it
             self.stats.writes += 1
         except OSError:                      # a read-only or full cache never fails a render
             self.stats.write_errors += 1

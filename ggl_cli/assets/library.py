@@ -10,9 +10,13 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..errors import AssetError, Warnings
 from .meshdata import MeshData
+
+if TYPE_CHECKING:
+    from .diskcache import MeshDiskCache
 
 
 def file_key(path: Path) -> str:
@@ -46,7 +50,7 @@ class AssetLibrary:
     _images: dict[str, object] = field(default_factory=dict)
     _mesh_warnings: dict[str, list] = field(default_factory=dict)
     _mesh_deps: dict[str, list] = field(default_factory=dict)
-    disk_cache: object | None = None
+    disk_cache: MeshDiskCache | None = None
 
     def mesh_key(self, mesh: str, base_dir: Path) -> str:
         from ..schema.models import BUILTIN_MESHES

@@ -154,8 +154,8 @@ def parse_mtl(path: Path, raw: bytes, warnings: Warnings) -> dict[str, MtlMateri
         raise AssetError.at(path, "binary data (NUL byte): not a text MTL file",
                             line=raw.count(b"\n", 0, nul) + 1)
     text = _decode(raw)
-    if re.search(r"[\x01-\x08\x0e-\x1f\x7f]", text):
-        m = re.search(r"[\x01-\x08\x0e-\x1f\x7f]", text)
+    m = re.search(r"[\x01-\x08\x0e-\x1f\x7f]", text)
+    if m:
         raise AssetError.at(path, "binary data: not a text MTL file",
                             line=text.count("\n", 0, m.start()) + 1)
     base = path.parent
@@ -306,9 +306,7 @@ def _texture_args(path: Path, no: int, key: str, args: list[str]) -> tuple[dict,
         if opt in ("-s", "-o"):
             nums = [_float(path, no, f"{key} {a}", v) for v in took]
             default = 1.0 if opt == "-s" else 0.0
-            u = nums[0]
-            v = nums[1] if len(nums) > 1 else default
-            opts[opt[1:]] = (u, v)
+            opts[opt[1:]] = (nums[0], nums[1] if len(nums) > 1 else default)
         elif opt == "-clamp":
             opts["clamp"] = took[0].lower() == "on"
         elif opt in ("-bm", "-boost", "-mm", "-t"):

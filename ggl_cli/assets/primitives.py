@@ -32,8 +32,8 @@ def cube() -> MeshData:
         ((0, 0, -1), (-1, 0, 0), (0, 1, 0)),
     ]
     pos, nrm, uv, idx = [], [], [], []
-    for f, (n, u, v) in enumerate(faces):
-        n, u, v = (np.array(a, np.float64) for a in (n, u, v))
+    for f, axes in enumerate(faces):
+        n, u, v = (np.array(a, np.float64) for a in axes)
         for su, sv in ((0, 0), (1, 0), (1, 1), (0, 1)):
             pos.append(0.5 * n + (su - 0.5) * u + (sv - 0.5) * v)
             nrm.append(n)

@@ -17,8 +17,12 @@ _DEBUG = {"on": False}
 
 
 def set_debug(on: bool) -> None:
-    """Switch tracebacks for errors on or off (``--debug``)."""
+    """Switch tracebacks for errors on or off (``--debug``); on also turns on the executor's
+    strict checks (``GGL_STRICT_GPU=1``, inherited by batch workers)."""
     _DEBUG["on"] = bool(on)
+    if on:
+        import os
+        os.environ["GGL_STRICT_GPU"] = "1"
 
 
 def fail(exc: BaseException) -> typer.Exit:

@@ -91,6 +91,7 @@ def junit_tree(results: Sequence[SceneResult], suite_name: str = "ggl") -> ET.El
 def junit_bytes(results: Sequence[SceneResult], suite_name: str = "ggl") -> bytes:
     """The JUnit XML document as UTF-8 bytes, with an XML declaration."""
     root = junit_tree(results, suite_name).getroot()
+    assert root is not None                # junit_tree always builds one around its testsuites
     return (b'<?xml version="1.0" encoding="UTF-8"?>\n'
             + ET.tostring(root, encoding="utf-8", xml_declaration=False) + b"\n")
 

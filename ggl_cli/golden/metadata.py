@@ -75,7 +75,7 @@ def read_png_metadata(path: str | Path) -> dict[str, str]:
 
 
 def renderer_mismatch(golden_meta: Mapping[str, str],
-                      current_meta: Mapping[str, str]) -> str | None:
+                      current_meta: Mapping[str, object]) -> str | None:
     """A warning when the golden was made by another renderer or GL version, else ``None``.
 
     Goldens made on a different GL implementation (say NVIDIA vs llvmpipe) can differ

@@ -74,6 +74,7 @@ class GoldenChecker:
                         f"to create it", pytrace=False)
         if c.status == "error":
             pytest.fail(c.message, pytrace=False)
+        assert c.compare is not None           # what is left is "fail", which carries its comparison
         note = f"; warning: {c.renderer_warning}" if c.renderer_warning else ""
         pytest.fail(f"golden {golden} differs: {c.compare.reason} "
                     f"(new image, difference and mask in {self.failures_dir}){note}", pytrace=False)

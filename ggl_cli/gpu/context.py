@@ -5,6 +5,7 @@ from __future__ import annotations
 import ctypes.util
 import os
 from dataclasses import dataclass
+from typing import Any
 
 from ..errors import GpuUnavailable
 
@@ -66,7 +67,7 @@ def create_context(backend: str | None = None):
     import moderngl
 
     backend = backend or os.environ.get("GGL_GL_BACKEND", "egl")
-    kwargs = {"require": REQUIRED_GL}
+    kwargs: dict[str, Any] = {"require": REQUIRED_GL}
     if backend != "x11":
         kwargs["backend"] = backend
     try:

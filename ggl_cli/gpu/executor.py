@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -28,6 +29,9 @@ from .context import create_context, gpu_info, output_limit_problems
 from .resources import ResourceManager
 from .state import StateApplier
 from .targets import GpuTarget, TargetPool
+
+if TYPE_CHECKING:
+    import moderngl
 
 STRICT_ENV = "GGL_STRICT_GPU"
 
@@ -69,7 +73,7 @@ class Executor:
         self.resources = ResourceManager(self.ctx, anisotropy=min(16.0, self.info.max_anisotropy or 16.0))
         self.targets = TargetPool(self.ctx)
         self.state = StateApplier(self.ctx)
-        self._pass_block = None                         # the PassData uniform buffer
+        self._pass_block: moderngl.Buffer | None = None  # the PassData uniform buffer
         self._held: list[tuple[str, object]] = []      # what the last frame acquired
         self._released = False
 
@@ -104,9 +108,9 @@ class Executor:
 
     # -- frame -----------------------------------------------------------------------------
     def _check(self, rl: RenderList) -> None:
-        problems = output_limit_problems(rl.width, rl.height, rl.samples, self.info)
-        if problems:
-            raise OptionError("; ".join(f"output.{key}: {msg}" for key, msg in problems))
+        limits = output_limit_problems(rl.width, rl.height, rl.samples, self.info)
+        if limits:
+            raise OptionError("; ".join(f"output.{key}: {msg}" for key, msg in limits))
         problems = graph_problems(rl)
         if problems:
             raise RenderFailure("render list: " + "; ".join(problems))
@@ -176,14 +180,15 @@ class Executor:
     def _run_pass(self, p: Pass, targets: dict[str, GpuTarget], held: list, stats: FrameStats) -> None:
         target = targets[p.target]
         fbo = target.fbo
+        assert fbo is not None                         # pooled targets are live until released
         self.state.bind(fbo)
         self.ctx.viewport = p.viewport or (0, 0, target.desc.width, target.desc.height)
         if p.clear_color is not None or p.clear_depth is not None:
             fbo.depth_mask = True                      # glClear honours the write masks
             if fbo.color_attachments:
                 fbo.color_mask = (True,) * 4
-            rgba = tuple(p.clear_color or (0.0, 0.0, 0.0)) + (1.0,) * (4 - len(p.clear_color or (0, 0, 0)))
-            fbo.clear(*rgba, depth=1.0 if p.clear_depth is None else p.clear_depth)
+            r, g, b, a = tuple(p.clear_color or (0.0, 0.0, 0.0)) + (1.0,) * (4 - len(p.clear_color or (0, 0, 0)))
+            fbo.clear(r, g, b, a, depth=1.0 if p.clear_depth is None else p.clear_depth)
         self._upload_pass_data(p)
         for item in p.items:
             self._draw_item(item, targets, held, stats)
@@ -265,6 +270,7 @@ class Executor:
         d = target.desc
         if d.color != "rgba8" or d.samples > 1 or d.kind != "2d":
             raise RenderFailure(f"the output target must be a single-sample 2D rgba8 target, got {d}")
+        assert target.fbo is not None                  # pooled targets are live until released
         data = target.fbo.read(components=3, alignment=1)
         img = np.frombuffer(data, np.uint8).reshape(d.height, d.width, 3)
         return np.ascontiguousarray(img[::-1])

@@ -9,8 +9,12 @@ scene in a folder session, Esc or closing the window stops). Errors go in the wi
 from __future__ import annotations
 
 import threading
+from typing import TYPE_CHECKING
 
 from . import shader_source
+
+if TYPE_CHECKING:
+    import moderngl
 
 
 class _View:
@@ -21,7 +25,7 @@ class _View:
         self.prog = ctx.program(vertex_shader=shader_source.source("window.vert"),
                                 fragment_shader=shader_source.source("window.frag"))
         self.vao = ctx.vertex_array(self.prog, [])
-        self.tex = None
+        self.tex: moderngl.Texture | None = None
         self.shown = (-1, -1)
         self.index = 0
 
@@ -48,11 +52,13 @@ class _View:
                 self.tex.release()
             self.tex = self.ctx.texture((px.shape[1], px.shape[0]), 3, px.tobytes(), alignment=1)
             self.shown = (s.id, s.version)
-        w, h = self.tex.size
+        tex = self.tex
+        assert tex is not None  # made above the first time a frame is shown
+        w, h = tex.size
         scale = min(fb_w / w, fb_h / h) if w and h else 1.0
         vw, vh = max(1, int(w * scale)), max(1, int(h * scale))
         self.ctx.viewport = ((fb_w - vw) // 2, (fb_h - vh) // 2, vw, vh)
-        self.tex.use(0)
+        tex.use(0)
         if "u_frame" in self.prog:
             self.prog["u_frame"].value = 0
         self.vao.render(vertices=3)

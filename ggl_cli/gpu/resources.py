@@ -4,6 +4,7 @@ reference-counted cache keyed by what defines it (program key, mesh key, texture
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -12,14 +13,17 @@ from ..renderlist import ProgramKey, TextureRef
 from . import passdata, shader_source
 from .refcache import RefCache
 
+if TYPE_CHECKING:
+    import moderngl
+
 GL_SRGB8_ALPHA8 = 0x8C43
 GL_RGBA8 = 0x8058
 
 
 @dataclass
 class GpuMesh:
-    vbo: object
-    ibo: object
+    vbo: moderngl.Buffer | None      # None once released
+    ibo: moderngl.Buffer | None
     has_colors: bool
     triangles: int
     components: int          # floats per vertex in ``vbo`` (position, normal, uv[, colour])

@@ -16,9 +16,13 @@ the pool has no free one, and after a frame the ones it did not use are released
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, cast
 
 from ..errors import RenderFailure
 from ..renderlist import TargetDesc
+
+if TYPE_CHECKING:
+    import moderngl
 
 _DTYPE = {"rgba32f": "f4", "rgba16f": "f2", "rgba8": "f1"}
 
@@ -26,10 +30,10 @@ _DTYPE = {"rgba32f": "f4", "rgba16f": "f2", "rgba8": "f1"}
 @dataclass(eq=False)
 class GpuTarget:
     desc: TargetDesc
-    color: object | None             # Texture (2D) or TextureCube
-    depth: object | None             # Renderbuffer or depth Texture
-    fbo: object                      # the framebuffer passes draw into (a cube's face framebuffer)
-    face_color: object | None = None  # cube targets: the 2D colour texture a face is drawn into
+    color: moderngl.Texture | moderngl.TextureCube | None   # Texture (2D) or TextureCube
+    depth: moderngl.Renderbuffer | moderngl.Texture | None  # Renderbuffer or depth Texture
+    fbo: moderngl.Framebuffer | None    # what passes draw into (a cube's face framebuffer); None once released
+    face_color: moderngl.Texture | None = None  # cube targets: the 2D colour texture a face is drawn into
 
     @classmethod
     def create(cls, ctx, desc: TargetDesc) -> GpuTarget:
@@ -71,7 +75,9 @@ class GpuTarget:
             return
         if face is None or not 0 <= face < 6:
             raise RenderFailure(f"a pass into cube target {self.desc} must name a face 0..5, got {face}")
-        self.color.write(face, self.face_color.read())   # type: ignore[union-attr]
+        cube = cast("moderngl.TextureCube", self.color)   # kind "cube": made by ctx.texture_cube
+        assert self.face_color is not None                # cube targets always have a face texture
+        cube.write(face, self.face_color.read())
 
     def release(self) -> None:
         for obj in (self.fbo, self.face_color, self.depth, self.color):

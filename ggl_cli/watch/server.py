@@ -166,6 +166,7 @@ class Handler(BaseHTTPRequestHandler):
                     data = json.dumps(snap, separators=(",", ":"))
                     self.wfile.write(f"id: {seq}\ndata: {data}\n\n".encode())
                     self.wfile.flush()
+                assert seq is not None                 # the first snapshot always differs from None
                 new = state.wait(seq, timeout=SSE_KEEPALIVE_S)
                 if new == seq and not state.closed:
                     self.wfile.write(b": keep-alive\n\n")

@@ -23,7 +23,7 @@ from ..errors import OptionError
 from .server import WatchServer, is_loopback
 from .state import WatchState
 from .watcher import SCENE_SUFFIXES, FileWatcher
-from .worker import RenderWorker
+from .worker import RenderWorker, SceneRenderer
 
 
 def discover(folder: Path) -> list[Path]:
@@ -36,7 +36,7 @@ class WatchSession:
     def __init__(self, target: str | Path, host: str = "127.0.0.1", port: int | None = None,
                  strict: bool = False, use_cache: bool = True, debounce_ms: int = 50,
                  poll_s: float = 1.0, log: Callable[..., None] | None = None,
-                 renderer_factory: Callable[[], object] | None = None):
+                 renderer_factory: Callable[[], SceneRenderer] | None = None):
         target = Path(os.path.abspath(Path(target).expanduser()))
         if not target.exists():
             raise OptionError(f"{target}: no such scene file or folder")
@@ -163,6 +163,8 @@ def cli_entry(target: Path, port: int = 0, host: str = "127.0.0.1", open_browser
         return err(f"ggl watch: cannot listen on {where}: {exc.strerror or exc}")
 
     url = session.url
+    server = session.server
+    assert server is not None             # start() made it
     n = len(session.state.slots)
     what = (f"{n} scene{'s' if n != 1 else ''} in {session.target}" if session.state.mode == "dir"
             else str(session.target))
@@ -170,10 +172,10 @@ def cli_entry(target: Path, port: int = 0, host: str = "127.0.0.1", open_browser
     if not is_loopback(host):
         print(f"warning: --host {host} is not a loopback address: anyone who can reach this port can "
               f"see your renders (no authentication); prefer the default 127.0.0.1 with "
-              f"`ssh -L {session.server.port}:127.0.0.1:{session.server.port} HOST`", file=sys.stderr,
+              f"`ssh -L {server.port}:127.0.0.1:{server.port} HOST`", file=sys.stderr,
               flush=True)
     elif os.environ.get("SSH_CONNECTION"):
-        p = session.server.port
+        p = server.port
         print(f"over SSH: on your machine run `ssh -L {p}:127.0.0.1:{p} <this host>` and open "
               f"http://127.0.0.1:{p}/", flush=True)
     _sigterm_as_interrupt()

@@ -18,12 +18,23 @@ import threading
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING, Protocol
 
 from ..errors import GglError
 from ..io.scene_files import declared_files
 from .state import WatchState, file_signature
 
+if TYPE_CHECKING:
+    from ..pipeline import RenderResult
+
 LogFn = Callable[..., None]     # log(message, error=False)
+
+
+class SceneRenderer(Protocol):
+    """What the worker needs of its renderer (a :class:`~ggl_cli.pipeline.Renderer` or a stand-in);
+    a ``release()`` method, when it has one, is called as the thread ends."""
+
+    def render(self, scene: Path) -> RenderResult: ...
 
 
 def referenced_files(scene_path: Path) -> set[Path]:
@@ -62,7 +73,7 @@ def _diagnostic_files(exc: GglError) -> set[Path]:
 class RenderWorker(threading.Thread):
     """Owns the Renderer; renders requested scenes one after another."""
 
-    def __init__(self, state: WatchState, renderer_factory: Callable[[], object] | None = None,
+    def __init__(self, state: WatchState, renderer_factory: Callable[[], SceneRenderer] | None = None,
                  log: LogFn | None = None, on_result: Callable[[int], None] | None = None):
         super().__init__(name="ggl-watch-render", daemon=True)
         self.state = state
@@ -73,7 +84,7 @@ class RenderWorker(threading.Thread):
         self._cond = threading.Condition()
         self._stopping = False
         self._busy = False
-        self.renderer = None
+        self.renderer: SceneRenderer | None = None
 
     # -- requests ---------------------------------------------------------------------
     def request(self, scene_ids) -> None:
@@ -146,6 +157,7 @@ class RenderWorker(threading.Thread):
         # shows up as a difference in the watcher's periodic check
         seen = {p: file_signature(p) for p in slot.files}
         try:
+            assert self.renderer is not None      # made by run() before the first request
             result = self.renderer.render(path)
             t0 = time.perf_counter()
             png = encode_png(result.pixels)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
@@ -18,7 +19,7 @@ PNG_TEXT_ORDER = ("renderer", "gl_version", "ggl_version", "scene")
 PNG_COMPRESS_LEVEL = 6      # fixed: changing it changes the bytes of every golden
 
 
-def png_text_items(meta: dict[str, object] | None) -> list[tuple[str, str]]:
+def png_text_items(meta: Mapping[str, object] | None) -> list[tuple[str, str]]:
     meta = meta or {}
     items: list[tuple[str, str]] = []
     for key in list(PNG_TEXT_ORDER) + sorted(k for k in meta if k not in PNG_TEXT_ORDER):
@@ -34,7 +35,7 @@ def png_text_items(meta: dict[str, object] | None) -> list[tuple[str, str]]:
     return items
 
 
-def encode_png(pixels: np.ndarray, metadata: dict[str, object] | None = None) -> bytes:
+def encode_png(pixels: np.ndarray, metadata: Mapping[str, object] | None = None) -> bytes:
     """Deterministic PNG bytes (no timestamps, fixed chunk order and zlib level) of a uint8
     (H, W, 3|4) image, with ``metadata`` as text chunks."""
     from PIL import Image, PngImagePlugin

@@ -85,14 +85,14 @@ def _parse_face_chunk(t: _Text, lines: _Lines, idx: np.ndarray, errors: list[tup
     if t.normalised:
         few = n < 3
         if few.any():
-            k = int(np.argmax(few))
-            errors.append((int(idx[k]), f"face has {int(n[k])} "
-                                        f"{'vertex' if n[k] == 1 else 'vertices'}; "
+            j = int(np.argmax(few))
+            errors.append((int(idx[j]), f"face has {int(n[j])} "
+                                        f"{'vertex' if n[j] == 1 else 'vertices'}; "
                                         "a face needs at least 3"))
         huge = n > MAX_FACE_CORNERS
         if huge.any():
-            k = int(np.argmax(huge))
-            errors.append((int(idx[k]), f"face has {int(n[k])} vertices; at most "
+            j = int(np.argmax(huge))
+            errors.append((int(idx[j]), f"face has {int(n[j])} vertices; at most "
                                         f"{MAX_FACE_CORNERS} are supported"))
         if errors:
             return
@@ -194,10 +194,12 @@ def _bucket_regular(vals: np.ndarray, n: np.ndarray, fmt: np.ndarray, lines_idx:
     for key in uk.tolist():
         nn_, f_ = divmod(key, 4)
         comps = int(_FMT_COMPS[f_])
+        sel: slice | np.ndarray
         if len(uk) == 1:
             sel = slice(None)
             block = vals.reshape(len(n), nn_, comps)
         else:
+            assert off is not None                        # made above when there are several keys
             sel = np.flatnonzero(keys == key)
             gi = off[sel][:, None] + np.arange(nn_ * comps)
             block = vals[gi].reshape(len(sel), nn_, comps)

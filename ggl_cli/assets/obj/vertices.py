@@ -164,7 +164,7 @@ def _build_vertices(positions, colors, uvs, normals_in, tri_v, tri_t, tri_n, tri
     names = [mat_names[i] if i >= 0 else None for i in range(-1, len(mat_names))]
     mat_key = mat_idx + 1                   # 0 = no material
     if len(mat_names):
-        uniq_name_of = {}
+        uniq_name_of: dict[str, int] = {}
         name_ids = np.empty(len(mat_names) + 1, np.int64)
         name_ids[0] = 0
         for i, nm in enumerate(mat_names):
