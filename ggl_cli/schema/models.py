@@ -2,20 +2,39 @@
 
 Unknown keys are forbidden everywhere. Colours accept linear ``[r, g, b]`` floats or sRGB
 ``"#rrggbb"`` strings and are normalised to linear tuples. Numbers must be finite.
+
+Unions carry metadata for the error messages (:class:`UnionHint`, :class:`Tagged`); it does
+not change validation or the JSON schema.
 """
 
 from __future__ import annotations
 
 import math
-from typing import Annotated, Any, Literal, Optional, Union
+from dataclasses import dataclass
+from typing import Annotated, Any, Literal
 
-from pydantic import (AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field,
-                      field_validator, model_validator)
+from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, field_validator, model_validator
 
 SCENE_FORMAT_VERSION = 1
 MAX_LIGHTS = 32            # non-ambient lights per scene (ambient lights are summed)
 MAX_DIMENSION = 16384
 BUILTIN_MESHES = ("cube", "sphere", "plane", "cylinder", "cone", "torus", "quad", "lowpoly_sphere")
+
+
+@dataclass(frozen=True)
+class UnionHint:
+    """``Annotated`` metadata of a smart union: report any error in its value as one message,
+    "should be <text> (got ...)", at the value."""
+
+    text: str
+
+
+@dataclass(frozen=True)
+class Tagged:
+    """``Annotated`` metadata of a discriminated union: what one of its members is called in the
+    messages about an unknown or missing tag ("unknown light type 'x'", "a light needs a 'type'")."""
+
+    noun: str
 
 
 def _srgb_to_linear(c: float) -> float:
@@ -73,7 +92,7 @@ class Camera(Strict):
     far: PosFloat = 1000.0
 
     @model_validator(mode="after")
-    def _check(self) -> "Camera":
+    def _check(self) -> Camera:
         if self.far <= self.near:
             raise ValueError(f"far ({self.far}) must be greater than near ({self.near})")
         d = [a - b for a, b in zip(self.target, self.position)]
@@ -92,7 +111,7 @@ class Attenuation(Strict):
     quadratic: NonNeg = 0.0
 
     @model_validator(mode="after")
-    def _check(self) -> "Attenuation":
+    def _check(self) -> Attenuation:
         if self.constant == 0 and self.linear == 0 and self.quadratic == 0:
             raise ValueError("at least one attenuation coefficient must be positive")
         return self
@@ -140,23 +159,23 @@ class SpotLight(_LightBase):
     exponent: NonNeg = 1.0
 
     @model_validator(mode="after")
-    def _check(self) -> "SpotLight":
+    def _check(self) -> SpotLight:
         if self.inner_cone >= self.outer_cone:
             raise ValueError(f"inner_cone ({self.inner_cone}) must be smaller than outer_cone ({self.outer_cone})")
         return self
 
 
-Light = Annotated[Union[AmbientLight, DirectionalLight, PointLight, SpotLight],
-                  Field(discriminator="type")]
+Light = Annotated[AmbientLight | DirectionalLight | PointLight | SpotLight,
+                  Field(discriminator="type"), Tagged("light")]
 LIGHT_TYPES = ("ambient", "directional", "point", "spot")
 
 
 class Material(Strict):
-    ambient: Optional[Color] = None      # default: the diffuse value
+    ambient: Color | None = None      # default: the diffuse value
     diffuse: Color = (0.8, 0.8, 0.8)
     specular: Color = (0.0, 0.0, 0.0)
     shininess: float = Field(32.0, ge=0, le=10000, allow_inf_nan=False)
-    texture: Optional[str] = None
+    texture: str | None = None
     emissive: Color = (0.0, 0.0, 0.0)
 
     @property
@@ -170,20 +189,21 @@ SHADINGS = ("blinn", "phong", "blinn_vertex", "phong_vertex", "unlit")
 
 class Ground(Strict):
     size: PosFloat = 20.0
-    material: Optional[str] = None
+    material: str | None = None
     texture_repeat: PosFloat = 1.0
     shading: Shading = "blinn"
 
 
 class SceneObject(Strict):
-    name: Optional[str] = None
+    name: str | None = None
     mesh: str = "cube"
-    material: Optional[str] = None
+    material: str | None = None
     shading: Shading = "blinn"
     position: Vec3 = (0.0, 0.0, 0.0)
     rotation: Vec3 = (0.0, 0.0, 0.0)
-    scale: Union[PosFloat, tuple[PosFloat, PosFloat, PosFloat]] = 1.0
-    children: list["SceneObject"] = []
+    scale: Annotated[PosFloat | tuple[PosFloat, PosFloat, PosFloat],
+                     UnionHint("a positive number or a list [x, y, z] of positive numbers")] = 1.0
+    children: list[SceneObject] = []
 
     @field_validator("mesh")
     @classmethod
@@ -194,7 +214,7 @@ class SceneObject(Strict):
 
 
 class Skybox(Strict):
-    faces: Optional[dict[str, str]] = None
+    faces: dict[str, str] | None = None
 
 
 class Fog(Strict):
@@ -230,13 +250,13 @@ class Scene(Strict):
     camera: Camera
     lights: list[Light] = []
     materials: dict[str, Material] = {}
-    ground: Optional[Ground] = None
-    skybox: Optional[Skybox] = None
-    fog: Optional[Fog] = None
+    ground: Ground | None = None
+    skybox: Skybox | None = None
+    fog: Fog | None = None
     objects: list[SceneObject] = []
-    particles: Optional[list[Particles]] = None
-    animation: Optional[Animation] = None
-    test: Optional[TestSettings] = None
+    particles: list[Particles] | None = None
+    animation: Animation | None = None
+    test: TestSettings | None = None
 
     model_config = ConfigDict(extra="forbid", frozen=True, title="ggl scene")
 
