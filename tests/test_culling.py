@@ -7,8 +7,8 @@ import yaml
 
 from ggl_cli.assets.library import AssetLibrary
 from ggl_cli.compile import compile_frame
+from ggl_cli.compile.camera import camera_data
 from ggl_cli.compile.culling import frustum_planes, spheres_visible
-from ggl_cli.compile.frame import camera_data
 from ggl_cli.schema import models as m
 from ggl_cli.schema.validate import parse_scene_file
 

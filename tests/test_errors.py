@@ -180,5 +180,7 @@ def test_render_stats_report_uploads_reuse_culling_and_draws(tmp_path):
         assert "drawn      2 draw calls, 3 instances" in err        # two cubes batched, one OBJ
         assert "culled     1 objects (gone)" in err
         assert "meshes     uploaded 2, reused 0" in err
+        assert "passes     2 (main, output)" in err
+        assert "targets    created 2, reused 0, released 0, resident 2" in err
     assert "disk cache hits 0, misses 1, writes 1" in runs[0].stderr
     assert "disk cache hits 1, misses 0, writes 0" in runs[1].stderr

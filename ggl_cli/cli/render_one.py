@@ -19,18 +19,23 @@ def _names(culled, most: int = 8) -> str:
 
 
 def print_stats(result) -> None:
-    """The ``--stats`` lines of one render (uploads, reuse, culling, draws, time) to stderr."""
+    """The ``--stats`` lines of one render (passes, draws, culling, uploads and reuse per resource
+    kind and for render targets, time) to stderr."""
     s = result.stats
     rl = result.renderlist
     lines = [
         f"scene      {result.scene.path}",
         f"output     {rl.width}x{rl.height}, {rl.samples} samples, {rl.color_space}",
+        f"passes     {s.passes} ({', '.join(p.name for p in rl.passes)})",
         f"drawn      {s.draws} draw calls, {s.instances} instances, {s.triangles} triangles",
         f"culled     {s.culled} objects" + (f" ({_names(rl.culled)})" if rl.culled else ""),
     ]
     for kind in ("programs", "meshes", "textures"):
         lines.append(f"{kind:<10} uploaded {s.uploads.get(kind, 0)}, reused {s.reuses.get(kind, 0)}, "
                      f"released {s.releases.get(kind, 0)}, resident {s.resident.get(kind, 0)}")
+    t = s.targets
+    lines.append(f"{'targets':<10} created {t.get('created', 0)}, reused {t.get('reused', 0)}, "
+                 f"released {t.get('released', 0)}, resident {t.get('resident', 0)}")
     lines.append(f"time       {result.seconds * 1000:.1f} ms")
     for ln in lines:
         typer.echo(ln, err=True)

@@ -19,7 +19,6 @@ from ..io.paths import resolve_relative
 from ..io.scene_files import is_mesh_path
 from ..io.yamlmarks import Loc, Marks, dotted_path, load_yaml_with_marks
 from . import models as m
-from .error_map import pydantic_diagnostics, suggest
 
 
 @dataclass(frozen=True)
@@ -71,6 +70,7 @@ def _semantic_diagnostics(scene: m.Scene, marks: Marks, path: Path) -> list[Diag
     def check_material(name: str | None, loc: Loc) -> None:
         if name is not None and name not in mats:
             known = ", ".join(sorted(mats)) or "none defined"
+            from .error_map import suggest
             add(loc, f"unknown material '{name}'{suggest(name, mats)} (materials: {known})")
 
     from ..io.scene_files import declared_files
@@ -100,6 +100,7 @@ def _semantic_diagnostics(scene: m.Scene, marks: Marks, path: Path) -> list[Diag
             else:
                 names[obj.name] = loc
         if not is_mesh_path(obj.mesh) and obj.mesh not in m.BUILTIN_MESHES:
+            from .error_map import suggest
             add(loc + ("mesh",), f"unknown built-in mesh '{obj.mesh}'{suggest(obj.mesh, m.BUILTIN_MESHES)}: "
                 f"use one of {', '.join(m.BUILTIN_MESHES)} or a path to an .obj file")
     return diags
@@ -113,6 +114,7 @@ def validate_scene(data: Any, marks: Marks, path: Path | str, text: str = "") ->
     try:
         scene = m.Scene.model_validate(data)
     except ValidationError as exc:
+        from .error_map import pydantic_diagnostics  # only on errors: keeps start-up light
         diags = pydantic_diagnostics(exc, data, marks, file)
         diags.sort(key=lambda d: (d.line, d.col))
         raise SceneError(diags) from None
