@@ -1,7 +1,10 @@
 """The pipeline: load -> validate -> compile -> execute -> write.
 
 :class:`Renderer` keeps the GPU executor and the asset library warm between renders (for
-batches, ``ggl watch`` and tests). Everything GPU-related is imported lazily, so loading and
+batches, ``ggl watch`` and tests): programs, meshes, textures and render targets that the
+current scene does not use stay resident up to ``gpu_cache_mb`` (``GGL_GPU_CACHE_MB``, 512 MB),
+decoded meshes and images up to ``asset_cache_mb`` (``GGL_ASSET_CACHE_MB``, 256 MB), least
+recently used evicted first. Everything GPU-related is imported lazily, so loading and
 validating a scene (``ggl check``) never touches OpenGL.
 """
 
@@ -79,19 +82,26 @@ def check_scene(path: str | Path, strict: bool = False, use_cache: bool = True) 
 
 
 class Renderer:
-    """Renders scenes with one warm GL context and shared caches."""
+    """Renders scenes with one warm GL context and shared caches.
 
-    def __init__(self, strict: bool = False, use_cache: bool = True, backend: str | None = None):
+    ``gpu_cache_mb`` / ``asset_cache_mb``: how much of what the current scene does not use
+    stays resident on the GPU / in memory (None: ``GGL_GPU_CACHE_MB`` / ``GGL_ASSET_CACHE_MB``
+    or the defaults; 0: free it at once)."""
+
+    def __init__(self, strict: bool = False, use_cache: bool = True, backend: str | None = None,
+                 gpu_cache_mb: float | None = None, asset_cache_mb: float | None = None):
         self.warnings = Warnings(strict=strict)
-        self.library = AssetLibrary(warnings=self.warnings, use_disk_cache=use_cache)
+        self.library = AssetLibrary(warnings=self.warnings, use_disk_cache=use_cache, budget_mb=asset_cache_mb)
         self.backend = backend
+        from .gpu.refcache import budget_bytes  # no OpenGL: a bad GGL_GPU_CACHE_MB fails here
+        self.gpu_cache_mb = budget_bytes(gpu_cache_mb) / 2 ** 20     # resolved once
         self._executor: Executor | None = None
 
     @property
     def executor(self) -> Executor:
         if self._executor is None:
             from .gpu.executor import Executor
-            self._executor = Executor(self.library, backend=self.backend)
+            self._executor = Executor(self.library, backend=self.backend, cache_mb=self.gpu_cache_mb)
         return self._executor
 
     def gpu_info(self):
@@ -116,6 +126,12 @@ class Renderer:
         return RenderResult(pixels=out.pixels, renderlist=rl, stats=out.stats,
                             warnings=list(self.warnings.items), seconds=time.perf_counter() - t0,
                             scene=parsed, asset_files=files)
+
+    def trim(self) -> int:
+        """Free what the last render did not use: idle GPU objects and CPU copies. Returns how
+        many GPU objects were freed."""
+        self.library.trim()
+        return self._executor.trim() if self._executor is not None else 0
 
     def release(self) -> None:
         if self._executor is not None:

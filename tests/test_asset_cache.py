@@ -102,7 +102,20 @@ def test_parser_version_change_misses(scene, cache, monkeypatch):
 
 
 def _entries(cache):
-    return [p for p in cache.root.rglob("*.npz")]
+    return [p for p in cache.root.rglob("*.gglmesh")]
+
+
+def _lie_about_indices(entry: Path) -> None:
+    """Rewrite a well-formed entry whose index array points past the vertices."""
+    import json
+    data = bytearray(entry.read_bytes())
+    n = int.from_bytes(data[8:16], "little")
+    header = json.loads(bytes(data[16:16 + n]))
+    d = header["arrays"]["indices"]
+    count = d["shape"][0] * d["shape"][1]
+    idx = np.frombuffer(data, np.uint32, count=count, offset=d["offset"]).copy()
+    data[d["offset"]:d["offset"] + idx.nbytes] = (idx + np.uint32(1000)).tobytes()
+    entry.write_bytes(bytes(data))
 
 
 @pytest.mark.parametrize("damage", ["garbage", "truncate", "empty", "bad-index"])
@@ -116,12 +129,8 @@ def test_corrupt_entry_is_ignored_and_rewritten(scene, cache, damage):
         entry.write_bytes(data[: len(data) // 2])
     elif damage == "empty":
         entry.write_bytes(b"")
-    else:   # a well-formed archive whose contents lie
-        with np.load(entry) as z:
-            arrays = {k: z[k] for k in z.files}
-        arrays["indices"] = arrays["indices"] + np.uint32(1000)
-        with open(entry, "wb") as f:
-            np.savez(f, **arrays)
+    else:   # a well-formed entry whose contents lie
+        _lie_about_indices(entry)
     again = load_mesh_file(scene, Warnings(), disk_cache=cache)
     same(first, again)
     assert cache.stats.corrupt == 1 and cache.stats.misses == 2 and cache.stats.writes == 2
@@ -133,7 +142,7 @@ def test_xdg_cache_home_is_respected(scene, tmp_path, monkeypatch):
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
     assert default_cache_root() == tmp_path / "xdg" / "ggl" / "meshes"
     load_mesh_file(scene, Warnings())                  # default cache object
-    assert list((tmp_path / "xdg" / "ggl" / "meshes").rglob("*.npz"))
+    assert list((tmp_path / "xdg" / "ggl" / "meshes").rglob("*.gglmesh"))
     stats = CacheStats()
     load_mesh_file(scene, Warnings(), disk_cache=MeshDiskCache(stats=stats))
     assert stats.hits == 1

@@ -55,6 +55,16 @@ CASES = {
     "not_a_mapping": ("- just\n- a list\n", 1, "must be a YAML mapping"),
     "empty_file": ("", 1, "empty"),
     "duplicate_key": (GOOD + "camera: {position: [1, 1, 1]}\n", 8, "duplicate key"),
+    # hostile YAML (the whole family, timed and measured: tests/test_hostile_yaml.py)
+    "alias_bomb": (GOOD + "".join(f"l{i}: &l{i} [{', '.join([f'*l{i - 1}'] * 9)}]\n" for i in range(1, 10))
+                   .replace("*l0", "lol"), 14, "raise it with GGL_YAML_MAX_NODES"),
+    "recursive_alias": (GOOD.replace("objects:\n  - {mesh: cube}", "objects: &o\n  - {mesh: cube, children: *o}"), 7,
+                        "recursive data is not allowed"),
+    "undefined_alias": (GOOD.replace("mesh: cube", "mesh: *cube"), 7, "found undefined alias 'cube'"),
+    "too_deep": (GOOD + "x:\n" + "".join(" " * i + "- \n" for i in range(1, 70)), 72, "GGL_YAML_MAX_DEPTH"),
+    "too_long_value": (GOOD.replace("mesh: cube", "mesh: " + "c" * 1_100_000), 7, "GGL_YAML_MAX_SCALAR"),
+    "bad_tagged_number": (GOOD.replace("samples: 1", "samples: !!int one"), 2, "cannot read 'one' as !!int"),
+    "python_tag": (GOOD + "x: !!python/object/apply:os.system [echo]\n", 8, "could not determine a constructor"),
 }
 
 

@@ -331,16 +331,21 @@ def test_report_from_ggl_test_in_headless_chromium(tmp_path):
             page = browser.new_page()
             page.on("request", lambda req: requests.append(req.url))
             page.goto(html_path.as_uri(), wait_until="load")
-            rows = page.locator("#results tbody tr")
+            rows = page.locator("#results .scene")
             assert rows.count() == 3
             assert rows.first.get_attribute("data-name") == "zz_fail"
             assert rows.first.get_attribute("data-status") == "fail"
             sizes = rows.first.locator("img").evaluate_all(
                 "els => els.map(e => [e.alt, e.complete, e.naturalWidth, e.naturalHeight])")
-            assert {"new", "golden", "difference ×10", "failing pixels"} <= {s[0] for s in sizes}
+            assert {"new", "golden", "heat map", "difference ×10", "failing pixels"} \
+                <= {s[0] for s in sizes}
             for alt, complete, nw, nh in sizes:
-                assert complete and (nw, nh) == (W, H), alt
+                if "close" not in alt:                   # the blob up close is a crop
+                    assert complete and (nw, nh) == (W, H), alt
             assert rows.first.bounding_box()["y"] < rows.nth(1).bounding_box()["y"]
+            # the two passes are one folded line each, below the failure
+            assert [r.get_attribute("data-name") for r in page.locator("details.scene").all()] \
+                == ["aa_pass", "mm_pass"]
         finally:
             browser.close()
     assert [u for u in requests if not u.startswith(("file:", "data:"))] == []
@@ -375,11 +380,30 @@ def test_diff_identical_and_different(tmp_path, two_images):
     assert d.shape == (40, 50, 3) and d[:4, :5].max() > 0 and d[10:, 10:].max() == 0
     assert load_png(tmp_path / "m.png").shape == (40, 50, 3)
 
-    # loosened: 1 % allowed
-    assert ggl("diff", a, b, "--max-failed", "0.01").exit_code == 0
+    # both tests of the rule, each with its verdict (the 5x4 block at the corner: 3x2 of it
+    # survive the 3x3 erosion, the image's edge counting as not differing)
+    assert "failed pixels   FAIL: 20 of 2000" in res.stdout, res.stdout
+    assert ("blob test       FAIL: 6 px left after a 3x3 erosion of the 20 px over 32/255; "
+            "largest blob 5x4 at x=0, y=0") in res.stdout, res.stdout
+
+    # loosened: 1 % allowed, but the 5x4 block is still a compact blob ...
+    res = ggl("diff", a, b, "--max-failed", "0.01", "--blob", tmp_path / "blob.png")
+    assert res.exit_code == 1 and "failed pixels   pass" in res.stdout, out_of(res)
+    assert "a compact blob differs" in res.stdout
+    assert load_png(tmp_path / "blob.png").shape == (40, 50, 3)
+    # ... until the compactness test is loosened or turned off
+    assert ggl("diff", a, b, "--max-failed", "0.01", "--blob-erode", "0").exit_code == 0
+    assert ggl("diff", a, b, "--max-failed", "0.01", "--blob-erode", "5").exit_code == 0
+    assert ggl("diff", a, b, "--max-failed", "0.01", "--blob-threshold", "0").exit_code == 0
+    res = ggl("diff", a, b, "--max-failed", "0.01", "--blob-erode", "0")
+    assert "blob test       off" in res.stdout
     res = ggl("diff", a, b, "--json", "--no-flip")
     m = json.loads(res.stdout)
     assert m["failed_pixels"] == 20 and m["passed"] is False and res.exit_code == 1
+    assert m["fraction_passed"] is False and m["blob_passed"] is False
+    assert m["blob_boxes"] == [[0, 0, 5, 4]] and m["blob_pixels"] > 0
+    assert m["tolerance"]["blob_threshold"] == 32 and m["tolerance"]["blob_erode"] == 3
+    assert ggl("diff", a, b, "--blob-erode", "65").exit_code == 2
 
 
 def test_diff_bad_inputs(tmp_path, two_images):

@@ -20,7 +20,7 @@ from ggl_cli.golden.check import (
     safe_name,
     write_failure_files,
 )
-from ggl_cli.golden.compare import MASK_COLOR, Tolerance, compare_images, load_png
+from ggl_cli.golden.compare import BLOB_CORE_COLOR, MASK_COLOR, Tolerance, compare_images, load_png
 from ggl_cli.golden.metadata import read_png_metadata, write_png_with_metadata
 
 META = {"renderer": "llvmpipe (LLVM 15.0.6, 256 bits)", "gl_version": "4.5", "scene": "s.yaml"}
@@ -56,9 +56,14 @@ def test_names_goldens_and_failure_files(tmp_path):
 def test_write_failure_files_writes_what_explains_the_verdict(tmp_path):
     a, b = image(), broken(image())
     paths = write_failure_files(tmp_path, "x", b, compare_images(b, a))
-    assert list(paths) == ["new", "diff", "mask"]
+    assert list(paths) == ["new", "diff", "mask", "blob"]     # the 6x8 block is a blob
     np.testing.assert_array_equal(load_png(paths["new"]), b)
     assert np.all(load_png(paths["mask"])[:6, :8] == MASK_COLOR)
+    assert np.all(load_png(paths["blob"])[2:4, 2:6] == BLOB_CORE_COLOR)
+    # the same failure without the compactness test: no blob picture
+    no_blob = Tolerance(blob_erode=0)
+    paths = write_failure_files(tmp_path, "z", b, compare_images(b, a, no_blob))
+    assert list(paths) == ["new", "diff", "mask"]
     only_new = write_failure_files(tmp_path, "y", a, compare_images(a, a))   # identical
     assert list(only_new) == ["new"]
 
@@ -83,7 +88,7 @@ def test_missing_pass_fail_and_error(tmp_path):
 
     c = check_golden(broken(img), golden, Tolerance(), META, failures_dir=tmp_path / "f")
     assert c.status == "fail" and c.exit_code == 1 and not c.compare.passed
-    assert c.failure_files == failure_paths(tmp_path / "f", "g")
+    assert c.failure_files == failure_paths(tmp_path / "f", "g", FAILURE_KINDS + ("blob",))
     assert all(p.is_file() for p in c.failure_files.values())
     # without a failures folder nothing is written
     c2 = check_golden(broken(img), golden, Tolerance(), META, name="other",
@@ -150,7 +155,8 @@ def _files(folder: Path) -> set[str]:
 def test_the_three_users_write_the_same_failure_files(tmp_path, renderer, name):
     """One failing image, checked by ``ggl test``'s path (judge_image, then the report it
     writes), by the ``ggl_golden`` fixture and by the project's own golden tests: the same
-    failure files, ``<name>.new.png``, ``.diff.png`` and ``.mask.png``, with the same bytes."""
+    failure files, ``<name>.new.png``, ``.diff.png``, ``.mask.png`` and (the broken block
+    being a compact blob) ``.blob.png``, with the same bytes."""
     from ggl_cli.golden.pytest_plugin import GoldenChecker
     from ggl_cli.golden.report import write_report
     from ggl_cli.golden.runner import judge_image
@@ -163,7 +169,7 @@ def test_the_three_users_write_the_same_failure_files(tmp_path, renderer, name):
     goldens = tmp_path / "goldens"
     write_png_with_metadata(golden_file(goldens, name), good, meta)
     before = golden_file(goldens, name).read_bytes()
-    expected = {f"{name}.{kind}.png" for kind in FAILURE_KINDS}
+    expected = {f"{name}.{kind}.png" for kind in FAILURE_KINDS + ("blob",)}
 
     # 1. ggl test: the verdict, then the report's images folder
     result, code = judge_image(name, bad, meta, Tolerance(), [golden_file(goldens, name)],

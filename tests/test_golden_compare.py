@@ -272,7 +272,10 @@ def test_metrics_are_json_ready():
     m = r.metrics()
     json.dumps(m, allow_nan=False)
     assert m["psnr"] is None and m["identical"] is True
-    assert m["tolerance"] == {"pixel_threshold": 5, "max_failed_fraction": 0.001}
+    assert m["tolerance"] == {"pixel_threshold": 5, "max_failed_fraction": 0.001,
+                              "blob_threshold": 32, "blob_erode": 3}
+    assert (m["fraction_passed"], m["blob_passed"], m["strong_pixels"], m["blob_pixels"],
+            m["blob_boxes"]) == (True, True, 0, 0, [])
 
 
 # -- FLIP ---------------------------------------------------------------------------------

@@ -231,3 +231,104 @@ def test_real_textures_match_pillows_own_rgba(rel, mode):
     assert img.pixels.shape == ref.shape and (img.width, img.height) == ref.shape[1::-1]
     np.testing.assert_array_equal(img.pixels, ref)
     assert img.source == str(path)
+
+
+# ----------------------------------------------------------------------------- EXIF orientation
+
+# An upright photo, as a viewer shows it: 4 x 3 blocks of 16 px (64 wide, 48 tall), each
+# block its own colour, so every flip and turn (and a width/height swap) is visible.
+BLOCK = 16
+UPRIGHT_BLOCKS = np.array([[(250, 20, 20), (20, 250, 20), (20, 20, 250), (250, 250, 20)],
+                           [(250, 20, 250), (20, 250, 250), (130, 130, 130), (250, 140, 20)],
+                           [(120, 20, 60), (20, 120, 60), (60, 20, 120), (250, 250, 250)]],
+                          np.uint8)
+UPRIGHT = np.repeat(np.repeat(UPRIGHT_BLOCKS, BLOCK, axis=0), BLOCK, axis=1)    # (48, 64, 3)
+
+# what a camera stores for each orientation: the upright picture transformed by the inverse
+# of the transposition the tag asks for (2, 3, 4, 5 and 7 are their own inverses)
+STORED = {
+    1: lambda a: a,
+    2: lambda a: a[:, ::-1],
+    3: lambda a: a[::-1, ::-1],
+    4: lambda a: a[::-1],
+    5: lambda a: a.transpose(1, 0, 2),
+    6: lambda a: np.rot90(a, k=1),      # tag 6 means "turn right to view": stored turned left
+    7: lambda a: a[::-1, ::-1].transpose(1, 0, 2),
+    8: lambda a: np.rot90(a, k=-1),
+}
+
+
+def _jpeg_with_orientation(path: Path, pixels: np.ndarray, orientation: int) -> None:
+    img = Image.fromarray(np.ascontiguousarray(pixels))
+    exif = Image.Exif()
+    exif[0x0112] = orientation
+    img.save(path, quality=95, exif=exif)
+
+
+def _block_colours(pixels: np.ndarray) -> np.ndarray:
+    """The mean colour of each 16 px block's inner 8 x 8 pixels (JPEG edges blur)."""
+    h, w = pixels.shape[0] // BLOCK, pixels.shape[1] // BLOCK
+    inner = pixels[:, :, :3].reshape(h, BLOCK, w, BLOCK, 3)[:, 4:12, :, 4:12]
+    return inner.mean(axis=(1, 3))
+
+
+@pytest.mark.parametrize("orientation", range(1, 9))
+def test_jpeg_exif_orientation_is_applied(tmp_path, orientation):
+    from PIL import ImageOps
+    p = tmp_path / f"o{orientation}.jpg"
+    _jpeg_with_orientation(p, STORED[orientation](UPRIGHT), orientation)
+    with Image.open(p) as im:
+        assert im.getexif()[0x0112] == orientation
+        stored_size = im.size
+        reference = np.array(ImageOps.exif_transpose(im).convert("RGBA"))
+    img = load_image(p)
+    assert (img.width, img.height) == (64, 48) and img.pixels.shape == (48, 64, 4)
+    assert stored_size == ((48, 64) if orientation >= 5 else (64, 48))
+    assert img.pixels.flags.c_contiguous
+    # upright: every block where the viewer shows it
+    assert np.abs(_block_colours(img.pixels) - UPRIGHT_BLOCKS).max() <= 8
+    # and exactly what Pillow's own exif_transpose gives
+    np.testing.assert_array_equal(img.pixels, reference)
+
+
+def test_exif_orientation_in_png_too(tmp_path):
+    p = tmp_path / "o6.png"
+    img = Image.fromarray(np.ascontiguousarray(STORED[6](UPRIGHT)))
+    exif = Image.Exif()
+    exif[0x0112] = 6
+    img.save(p, exif=exif)
+    np.testing.assert_array_equal(load_image(p).pixels[..., :3], UPRIGHT)
+
+
+@pytest.mark.parametrize("value", [0, 9, 255])
+def test_out_of_range_orientation_means_as_stored(tmp_path, value):
+    p = tmp_path / "odd.jpg"
+    _jpeg_with_orientation(p, UPRIGHT, value)
+    img = load_image(p)
+    assert (img.width, img.height) == (64, 48)
+    assert np.abs(_block_colours(img.pixels) - UPRIGHT_BLOCKS).max() <= 8
+
+
+def test_damaged_exif_block_is_ignored(tmp_path):
+    p = tmp_path / "bad-exif.jpg"
+    Image.fromarray(UPRIGHT).save(p, quality=95, exif=b"Exif\x00\x00MM\x00\x2a\xff\xff\xff\xff")
+    img = load_image(p)
+    assert (img.width, img.height) == (64, 48)
+
+
+def test_size_limits_hold_for_rotated_images(tmp_path):
+    # stored 100 x 4 with "turn right": upright it is 4 x 100; either way a side is over 64
+    p = tmp_path / "tall.jpg"
+    _jpeg_with_orientation(p, np.zeros((4, 100, 3), np.uint8), 6)
+    expect_error(p, "100x4", max_size=64)
+    img = load_image(p, max_size=100)
+    assert (img.width, img.height) == (4, 100)
+
+
+def test_rotated_decompression_bomb_is_still_refused(tmp_path, monkeypatch):
+    # Pillow's pixel-count guard, lowered so a small file trips it, still speaks for
+    # a file carrying an orientation tag
+    p = tmp_path / "bomb.jpg"
+    _jpeg_with_orientation(p, np.zeros((64, 64, 3), np.uint8), 8)
+    monkeypatch.setattr(Image, "MAX_IMAGE_PIXELS", 1000)
+    expect_error(p, "too large")

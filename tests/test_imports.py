@@ -167,12 +167,14 @@ def test_the_package_has_no_import_cycles():
 
 
 def test_the_cli_commands_only_share_common():
-    """main imports the commands, the commands import common; common imports no cli module."""
+    """entry (the executable) falls back to main; main imports the commands; the commands
+    import common; common imports no cli module."""
     graph = import_graph()
     cli = {m for m in graph if m.startswith("ggl_cli.cli.")}
     assert "ggl_cli.cli.common" in cli
     assert not {d for d in graph["ggl_cli.cli.common"] if d.startswith("ggl_cli.cli")}
-    for m in cli - {"ggl_cli.cli.main"}:
+    assert not {m for m in cli if "ggl_cli.cli.entry" in graph[m]}
+    for m in cli - {"ggl_cli.cli.main", "ggl_cli.cli.entry"}:
         assert "ggl_cli.cli.main" not in graph[m], f"{m} imports ggl_cli.cli.main"
 
 

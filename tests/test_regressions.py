@@ -1,6 +1,8 @@
 """Seeded regressions: each small, plausible change to a scene or the renderer must FAIL the
-default golden rule (a pixel fails above 5/255, a scene fails above 0.1 % failing pixels),
-while re-rendering the unchanged base must pass by equal bytes.
+default golden rule, and already its fraction test (a pixel fails above 5/255, a scene
+fails above 0.1 % failing pixels), while re-rendering the unchanged base must pass by
+equal bytes. (The rule's compactness test, for small strong differences that the fraction
+test lets through, has its own real-render cases in ``tests/test_golden_blob.py``.)
 
 Base: 160x120, 4x MSAA, a textured ground (assets/textures/checker.png, mipmaps on), a
 sphere and a cube with specular highlights, one point light. Variants: shininess 64 -> 48,
@@ -92,6 +94,7 @@ def assert_caught(pixels: np.ndarray, golden: np.ndarray, what: str) -> None:
     assert pixels.shape == golden.shape
     cmp = compare_images(pixels, golden, Tolerance())
     assert not cmp.passed, f"{what} was NOT caught by the default rule: {cmp.reason}"
+    assert not cmp.fraction_passed, f"{what} was caught only by the blob test: {cmp.reason}"
     assert not cmp.size_mismatch
 
 

@@ -122,6 +122,7 @@ def test_the_pool_allocates_each_target_once_and_reuses_it(renderer):
               encode("main")]
     rl = render_list(passes, [OFF, twin, MAIN, OUT])
     ex.execute(render_list([Pass("x", "output", items=(), clear_color=(0, 0, 0))], [OUT]))   # a known start
+    ex.trim()                                         # no idle targets left from earlier tests
     first = ex.execute(rl)
     assert first.stats.targets["created"] == 3 and first.stats.targets["reused"] == 1   # the output is kept
     px = first.pixels
@@ -132,7 +133,9 @@ def test_the_pool_allocates_each_target_once_and_reuses_it(renderer):
         assert again.stats.targets["resident"] == 4 and again.stats.passes == 6
         assert np.array_equal(again.pixels, px)
     smaller = ex.execute(render_list([Pass("x", "output", items=(), clear_color=(0, 0, 0))], [OUT]))
-    assert smaller.stats.targets == {"created": 0, "reused": 1, "released": 3, "resident": 1}
+    assert smaller.stats.targets == {"created": 0, "reused": 1, "released": 0, "resident": 4}
+    assert smaller.stats.idle["targets"] == 3             # unused targets stay idle-resident
+    assert ex.targets.trim() == 3 and len(ex.targets) == 1   # until trimmed (or over the budget)
 
 
 def test_scene_renders_reuse_their_targets_across_frames(renderer):

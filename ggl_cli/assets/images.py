@@ -8,6 +8,12 @@ truncated, larger than ``max_size`` on a side, or a decompression bomb. Never a 
 Decompression bombs: sizes are checked from the header, before any pixel is decoded. Pillow's
 own guard (``Image.MAX_IMAGE_PIXELS``) raises for images over twice that many pixels; it is
 raised here to cover ``DEFAULT_MAX_SIZE`` squared, and its error is reported as "too large".
+
+EXIF orientation (tag 0x0112, what cameras write for a photo taken in portrait) is applied
+after decoding, the way :func:`PIL.ImageOps.exif_transpose` and image viewers do, so the
+pixels come out upright: orientations 5 to 8 swap width and height. A missing, unreadable
+or out-of-range tag means "as stored". The size limits are checked on the stored size,
+which is the same pair of sides.
 """
 
 from __future__ import annotations
@@ -61,6 +67,8 @@ def load_image(path: str | Path, max_size: int = DEFAULT_MAX_SIZE) -> ImageData:
     try:
         with _pywarnings.catch_warnings():
             _pywarnings.simplefilter("ignore", Image.DecompressionBombWarning)
+            # "Corrupt EXIF data" and the like: the texture still decodes, and loads stay quiet
+            _pywarnings.filterwarnings("ignore", category=UserWarning, module=r"PIL\.")
             with Image.open(p, formats=_FORMATS) as img:
                 w, h = img.size
                 if w <= 0 or h <= 0:
@@ -75,6 +83,7 @@ def load_image(path: str | Path, max_size: int = DEFAULT_MAX_SIZE) -> ImageData:
                     raise AssetError.at(p, f"corrupt or truncated {img.format} image "
                                            f"({e})") from None
                 pixels, has_alpha = _to_rgba(img)
+                pixels = apply_orientation(pixels, exif_orientation(img))
     except AssetError:
         raise
     except Image.DecompressionBombError as e:
@@ -93,6 +102,37 @@ def load_image(path: str | Path, max_size: int = DEFAULT_MAX_SIZE) -> ImageData:
         raise AssetError.at(p, f"corrupt image ({e})") from None
     return ImageData(pixels=pixels, width=int(pixels.shape[1]), height=int(pixels.shape[0]),
                      source=str(p), has_alpha=has_alpha)
+
+
+def exif_orientation(img: Image.Image) -> int:
+    """The EXIF orientation of a decoded image, 1 to 8; 1 when absent or unreadable."""
+    try:
+        value = img.getexif().get(0x0112, 1)
+    except Exception:              # a damaged EXIF block must not make the texture fail
+        return 1
+    return value if isinstance(value, int) and 1 <= value <= 8 else 1
+
+
+def apply_orientation(pixels: np.ndarray, orientation: int) -> np.ndarray:
+    """Turn stored pixels (H, W, C) upright for EXIF ``orientation`` (the transposition
+    :func:`PIL.ImageOps.exif_transpose` makes); a new C-contiguous array unless it is 1."""
+    if orientation == 2:
+        out = pixels[:, ::-1]                        # mirrored left-right
+    elif orientation == 3:
+        out = pixels[::-1, ::-1]                     # rotated 180
+    elif orientation == 4:
+        out = pixels[::-1]                           # mirrored top-bottom
+    elif orientation == 5:
+        out = pixels.transpose(1, 0, 2)              # mirrored along the main diagonal
+    elif orientation == 6:
+        out = np.rot90(pixels, k=-1)                 # stored rotated 90 left: turn it right
+    elif orientation == 7:
+        out = pixels[::-1, ::-1].transpose(1, 0, 2)  # mirrored along the other diagonal
+    elif orientation == 8:
+        out = np.rot90(pixels, k=1)                  # stored rotated 90 right: turn it left
+    else:
+        return pixels
+    return np.ascontiguousarray(out)
 
 
 _MAGIC = ((b"\x89PNG\r\n\x1a\n", "PNG"), (b"\xff\xd8\xff", "JPEG"), (b"BM", "BMP"))

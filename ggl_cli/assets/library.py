@@ -1,18 +1,26 @@
-"""The CPU asset library: meshes and images by key, loaded once and kept while in use.
+"""The CPU asset library: meshes and images by key, loaded once and kept across scenes.
 
 Keys carry the file's identity and version (``path@mtime_ns:size``), so an edited file gets
-a new key: the GPU caches upload the new version and release the old one when no frame uses
-it any more. Built-in meshes are keyed ``builtin:<name>``.
+a new key: the new version is loaded (and uploaded by the GPU caches) and the old one is
+dropped. Built-in meshes are keyed ``builtin:<name>`` and always kept.
+
+After each render :meth:`AssetLibrary.retain_only` keeps what the scene used; decoded meshes
+and images it did not use stay *idle* up to a budget (``budget_mb``, default the
+``GGL_ASSET_CACHE_MB`` environment variable or 256 MB; 0 drops them at once), least recently
+used dropped first, so switching between scenes does not decode files again.
 """
 
 from __future__ import annotations
 
 import os
+from collections.abc import Collection
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from ..errors import AssetError, Warnings
+import numpy as np
+
+from ..errors import AssetError, OptionError, Warnings
 from .meshdata import MeshData
 
 if TYPE_CHECKING:
@@ -31,12 +39,46 @@ def key_path(key: str) -> Path:
     return Path(key.rsplit("@", 1)[0])
 
 
+BUDGET_ENV = "GGL_ASSET_CACHE_MB"
+DEFAULT_BUDGET_MB = 256.0
+
+
+def budget_bytes(mb: float | None = None) -> int:
+    """``mb`` (or ``GGL_ASSET_CACHE_MB``, or the default) in bytes."""
+    if mb is None:
+        text = os.environ.get(BUDGET_ENV, "").strip()
+        try:
+            mb = float(text) if text else DEFAULT_BUDGET_MB
+        except ValueError:
+            raise OptionError(f"{BUDGET_ENV}={text!r}: expected a number of megabytes (0 = drop at once)") from None
+    if not mb >= 0:
+        raise OptionError(f"asset cache budget {mb!r} MB: must be 0 or more")
+    return int(mb * 2 ** 20)
+
+
+def _nbytes(data) -> int:
+    """The memory of a decoded mesh's or image's arrays (views of one array counted once)."""
+    roots: dict[int, int] = {}
+    arrays = [getattr(data, name, None) for name in ("positions", "normals", "uvs", "colors", "indices", "pixels")]
+    memo = getattr(data, "vertex_memo", None)          # a mesh's interleaved vertex array, once built
+    if isinstance(memo, tuple) and len(memo) == 2:
+        arrays.append(memo[1])
+    for arr in arrays:
+        if not isinstance(arr, np.ndarray):
+            continue
+        while isinstance(arr.base, np.ndarray):
+            arr = arr.base
+        roots[id(arr)] = int(arr.nbytes)
+    return sum(roots.values())
+
+
 @dataclass
 class LibraryStats:
     mesh_loads: int = 0
     mesh_hits: int = 0
     image_loads: int = 0
     image_hits: int = 0
+    evictions: int = 0      # idle CPU copies dropped by the budget (stale versions not counted)
 
 
 @dataclass
@@ -51,6 +93,17 @@ class AssetLibrary:
     _mesh_warnings: dict[str, list] = field(default_factory=dict)
     _mesh_deps: dict[str, list] = field(default_factory=dict)
     disk_cache: MeshDiskCache | None = None
+    budget_mb: float | None = None        # idle CPU copies kept (None: GGL_ASSET_CACHE_MB or 256)
+    _used: dict[tuple[str, str], int] = field(default_factory=dict)   # (kind, key) -> last use
+    _in_use: tuple[set[str], set[str]] = field(default_factory=lambda: (set(), set()))  # the last render's
+    _tick: int = 0
+
+    def __post_init__(self) -> None:
+        self.budget = budget_bytes(self.budget_mb)
+
+    def _touch(self, kind: str, key: str) -> None:
+        self._tick += 1
+        self._used[(kind, key)] = self._tick
 
     def mesh_key(self, mesh: str, base_dir: Path) -> str:
         from ..schema.models import BUILTIN_MESHES
@@ -65,6 +118,7 @@ class AssetLibrary:
         if hit is not None and any(file_key(Path(d)) != k for d, k in self._mesh_deps.get(key, ())):
             hit = None                    # an MTL beside it changed: read the materials again
         if hit is not None:
+            self._touch("mesh", key)
             self.stats.mesh_hits += 1
             for d in self._mesh_warnings.get(key, ()):   # a cached mesh still warns
                 if d not in self.warnings.items:
@@ -88,6 +142,7 @@ class AssetLibrary:
         self._meshes[key] = data
         self._mesh_warnings[key] = list(self.warnings.items[first:])
         self._mesh_deps[key] = [(d, file_key(Path(d))) for d in data.dependencies]
+        self._touch("mesh", key)
         return data
 
     def loaded_mesh(self, key: str) -> MeshData | None:
@@ -104,19 +159,71 @@ class AssetLibrary:
     def image(self, key: str):
         hit = self._images.get(key)
         if hit is not None:
+            self._touch("image", key)
             self.stats.image_hits += 1
             return hit
         from .images import load_image
         data = load_image(key_path(key))
         self.stats.image_loads += 1
         self._images[key] = data
+        self._touch("image", key)
         return data
 
     def retain_only(self, mesh_keys: set[str], image_keys: set[str]) -> None:
-        """Forget CPU copies no longer referenced (after a scene edit)."""
-        for k in [k for k in self._meshes if k not in mesh_keys and not k.startswith("builtin:")]:
-            del self._meshes[k]
-            self._mesh_deps.pop(k, None)
-            self._mesh_warnings.pop(k, None)
-        for k in [k for k in self._images if k not in image_keys]:
-            del self._images[k]
+        """After a render: keep what it used (``mesh_keys``, ``image_keys``); drop older
+        versions of edited files; keep the rest idle within the budget, least recently used
+        dropped first."""
+        self._in_use = (set(mesh_keys), set(image_keys))
+        self._drop_stale()
+        idle = [(self._used.get((kind, k), 0), kind, k) for kind, store, keep in
+                (("mesh", self._meshes, mesh_keys), ("image", self._images, image_keys))
+                for k in store if k not in keep and not k.startswith("builtin:")]
+        total = sum(_nbytes(self._store(kind)[k]) for _, kind, k in idle)
+        for _, kind, k in sorted(idle):
+            if total <= self.budget:
+                break
+            total -= _nbytes(self._store(kind)[k])
+            self._forget(kind, k)
+            self.stats.evictions += 1
+
+    def trim(self) -> None:
+        """Drop every idle CPU copy: keep only what the last :meth:`retain_only` was told is in
+        use (and built-in meshes)."""
+        for kind, keep in zip(("mesh", "image"), self._in_use):
+            for k in [k for k in self._store(kind) if k not in keep and not k.startswith("builtin:")]:
+                self._forget(kind, k)
+
+    def idle_bytes(self, mesh_keys: Collection[str] = (), image_keys: Collection[str] = ()) -> int:
+        """Bytes of the decoded meshes and images outside the given keys (built-ins not counted)."""
+        return sum(_nbytes(v) for store, keep in ((self._meshes, mesh_keys), (self._images, image_keys))
+                   for k, v in store.items() if k not in keep and not k.startswith("builtin:"))
+
+    def _store(self, kind: str) -> dict:
+        return self._meshes if kind == "mesh" else self._images
+
+    def _forget(self, kind: str, key: str) -> None:
+        del self._store(kind)[key]
+        self._used.pop((kind, key), None)
+        if kind == "mesh":
+            self._mesh_deps.pop(key, None)
+            self._mesh_warnings.pop(key, None)
+
+    def _drop_stale(self) -> None:
+        """Of several versions of one file, keep the most recently used."""
+        for kind in ("mesh", "image"):
+            newest: dict[str, tuple[int, str]] = {}
+            stale: list[str] = []
+            for k in self._store(kind):
+                if k.startswith("builtin:") or "@" not in k:
+                    continue
+                path, used = k.rsplit("@", 1)[0], self._used.get((kind, k), 0)
+                prev = newest.get(path)
+                if prev is None:
+                    newest[path] = (used, k)
+                elif used > prev[0]:
+                    stale.append(prev[1])
+                    newest[path] = (used, k)
+                else:
+                    stale.append(k)
+            for k in stale:
+                self._forget(kind, k)

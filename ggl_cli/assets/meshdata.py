@@ -54,6 +54,15 @@ class MeshData:
     source: str = ""   # file path or built-in name
     dependencies: tuple[str, ...] = ()   # other files read (or looked for) to build it: MTLs
     source_positions: int = 0   # position records in the source file (OBJ ``v`` lines); 0 if built in
+    #: the bounding sphere once known: ``(positions array it was computed from, centre, radius)``.
+    #: Filled by :meth:`bounding_sphere` or by the disk cache (which stores it); trusted only
+    #: while ``positions`` is that very array, so ``replace(mesh, positions=...)`` recomputes.
+    sphere_memo: tuple[np.ndarray, tuple[float, float, float], float] | None = field(
+        default=None, repr=False)
+    #: the interleaved vertex array once built: ``((positions, normals, uvs, colors), array)``;
+    #: trusted only while those are the very arrays it was built from (see :meth:`vertex_array`).
+    vertex_memo: tuple[tuple[np.ndarray | None, ...], np.ndarray] | None = field(
+        default=None, repr=False)
 
     @property
     def vertex_count(self) -> int:
@@ -64,11 +73,48 @@ class MeshData:
         return int(self.indices.shape[0])
 
     def bounding_sphere(self) -> tuple[np.ndarray, float]:
-        """Centre of the axis-aligned box and the radius that encloses every vertex."""
-        if self.vertex_count == 0:
-            return np.zeros(3, np.float32), 0.0
-        lo = self.positions.min(axis=0)
-        hi = self.positions.max(axis=0)
-        centre = (lo + hi) * 0.5
-        radius = float(np.sqrt(((self.positions - centre) ** 2).sum(axis=1).max()))
-        return centre.astype(np.float32), radius
+        """Centre of the axis-aligned box and the radius that encloses every vertex.
+
+        Computed once per positions array (the compiler asks on every frame), or not at all
+        for a mesh from the disk cache, whose entry stores it.
+        """
+        memo = self.sphere_memo
+        if memo is None or memo[0] is not self.positions:
+            centre, radius = sphere_of(self.positions)
+            memo = (self.positions, centre, radius)
+            object.__setattr__(self, "sphere_memo", memo)     # frozen: a cache, not a change
+        return np.array(memo[1], np.float32), memo[2]
+
+    def vertex_array(self) -> np.ndarray:
+        """(N, 8) float32, C-contiguous: position, normal, uv per vertex ((N, 11) with colours
+        last): the layout of the GPU vertex buffer (``renderlist.MESH_LAYOUT``).
+
+        Built once per mesh; a mesh from the disk cache already has it (its ``positions``,
+        ``normals``... are column views of the stored array), so no copy is made at all.
+        """
+        parts = (self.positions, self.normals, self.uvs, self.colors)
+        memo = self.vertex_memo
+        if memo is None or any(a is not b for a, b in zip(memo[0], parts)):
+            cols = [a for a in parts if a is not None]
+            arr = np.ascontiguousarray(np.concatenate(cols, axis=1), dtype=np.float32)
+            memo = (parts, arr)
+            object.__setattr__(self, "vertex_memo", memo)
+        return memo[1]
+
+
+def sphere_of(positions: np.ndarray) -> tuple[tuple[float, float, float], float]:
+    """(centre, radius) of ``positions`` (N, 3): the box centre and the farthest vertex.
+
+    Column by column: numpy reduces an (N, 3) array along axis 0 through a slow strided
+    loop (about 15x slower on a million vertices). Same arithmetic (in the array's dtype), same result.
+    """
+    pos = np.asarray(positions)
+    if pos.shape[0] == 0:
+        return (0.0, 0.0, 0.0), 0.0
+    cols = [pos[:, i] for i in range(3)]
+    centre = np.array([(c.min() + c.max()) * 0.5 for c in cols], pos.dtype)
+    d2 = np.square(cols[0] - centre[0])
+    d2 += np.square(cols[1] - centre[1])
+    d2 += np.square(cols[2] - centre[2])
+    radius = float(np.sqrt(d2.max()))
+    return (float(centre[0]), float(centre[1]), float(centre[2])), radius

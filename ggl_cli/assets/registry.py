@@ -11,14 +11,17 @@ shares without importing this module.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..errors import AssetError, Warnings
 from . import obj as _obj
 from .diskcache import MeshDiskCache
-from .images import ImageData, load_image
 from .meshdata import MeshData
 from .meshformat import MeshFormat
 from .registry_names import IMAGE_EXTENSIONS, MESH_EXTENSIONS
+
+if TYPE_CHECKING:                    # Pillow (30 ms of imports) only when an image is read
+    from .images import ImageData
 
 SUPPORTED_IMAGE_EXTENSIONS: tuple[str, ...] = IMAGE_EXTENSIONS
 
@@ -89,4 +92,5 @@ def load_image_file(path: str | Path, max_size: int | None = None) -> ImageData:
         what = f"'{p.suffix}'" if p.suffix else "no extension"
         raise AssetError.at(p, f"unsupported image format ({what}); supported: "
                                + " ".join(SUPPORTED_IMAGE_EXTENSIONS))
+    from .images import load_image
     return load_image(p) if max_size is None else load_image(p, max_size)

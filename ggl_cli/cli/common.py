@@ -1,19 +1,40 @@
-"""What every ``ggl`` command shares: turning errors into messages and exit codes (``fail``),
-printing asset warnings, the ``--debug`` switch, and SIGTERM handling.
+"""What every ``ggl`` command shares: turning errors into messages and exit codes
+(:func:`report`, :func:`fail`), printing to stderr (:func:`echo`) and asset warnings, the
+``--debug`` switch, and SIGTERM handling.
 
-The bottom of the cli package: the command modules and :mod:`.main` import it, and it
-imports no other cli module (so the cli modules' imports form no circle). Light on
-purpose: typer and :mod:`ggl_cli.errors` only, since ``ggl check`` and ``--help`` load it.
+The bottom of the cli package: the command modules, :mod:`.main` and :mod:`.entry` import
+it, and it imports no other cli module (so the cli modules' imports form no circle). Light
+on purpose: :mod:`ggl_cli.errors` only; typer is imported only by :func:`fail`, so the
+fast ``ggl render`` path of :mod:`.entry` never loads it.
 """
 
 from __future__ import annotations
 
-import typer
+import sys
+from typing import TYPE_CHECKING
 
 from ..errors import GglError
 
+if TYPE_CHECKING:
+    import typer
+
 #: ``--debug`` given (on the command or before it): errors print their traceback too.
 _DEBUG = {"on": False}
+
+
+def echo(message: str) -> None:
+    """One line to stderr, flushed (what ``typer.echo(..., err=True)`` does for text)."""
+    sys.stderr.write(message + "\n")
+    sys.stderr.flush()
+
+
+def quiet_blas() -> None:
+    """One OpenBLAS thread unless the user chose: ggl's numpy work is small (4x4 matrices,
+    vectorised arrays) and starting a BLAS thread pool costs about 50 ms of every process's
+    start-up on this kind of machine. Must run before numpy is imported."""
+    import os
+    for var in ("OPENBLAS_NUM_THREADS",):
+        os.environ.setdefault(var, "1")
 
 
 def set_debug(on: bool) -> None:
@@ -25,23 +46,30 @@ def set_debug(on: bool) -> None:
         os.environ["GGL_STRICT_GPU"] = "1"
 
 
-def fail(exc: BaseException) -> typer.Exit:
-    """Print an error the contract's way and return the Exit to raise."""
+def report(exc: BaseException) -> int:
+    """Print an error the contract's way (file:line diagnostics, or one internal-error line;
+    a traceback with ``--debug``) and return its exit code."""
     if _DEBUG["on"]:
         import traceback
         traceback.print_exception(exc)
     if isinstance(exc, GglError):
         for d in exc.diagnostics:
-            typer.echo(d.format(), err=True)
-        return typer.Exit(exc.exit_code)
-    typer.echo(f"ggl: internal error: {type(exc).__name__}: {exc} (run with --debug for a traceback)", err=True)
-    return typer.Exit(3)
+            echo(d.format())
+        return exc.exit_code
+    echo(f"ggl: internal error: {type(exc).__name__}: {exc} (run with --debug for a traceback)")
+    return 3
+
+
+def fail(exc: BaseException) -> typer.Exit:
+    """:func:`report` the error and return the typer Exit to raise."""
+    import typer
+    return typer.Exit(report(exc))
 
 
 def print_warnings(warnings) -> None:
     """Print asset warnings (diagnostics) to stderr, one ``warning: ...`` line each."""
     for d in warnings:
-        typer.echo(f"warning: {d.format()}", err=True)
+        echo(f"warning: {d.format()}")
 
 
 def exit_on_sigterm() -> None:
@@ -54,4 +82,4 @@ def exit_on_sigterm() -> None:
     signal.signal(signal.SIGTERM, handler)
 
 
-__all__ = ["exit_on_sigterm", "fail", "print_warnings", "set_debug"]
+__all__ = ["echo", "exit_on_sigterm", "fail", "print_warnings", "quiet_blas", "report", "set_debug"]

@@ -16,7 +16,7 @@ from pathlib import Path
 import typer
 
 from ..errors import GglError
-from .common import exit_on_sigterm, fail, print_warnings, set_debug
+from .common import exit_on_sigterm, fail, print_warnings, quiet_blas, set_debug
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
                   help="ggl: render declarative YAML scenes on a headless OpenGL core.")
@@ -101,16 +101,18 @@ def schema() -> None:
 
 def _register_extra_commands() -> None:
     """Commands that live in their own modules (each keeps its heavy imports inside the function)."""
-    from . import diff_cmd, doctor_cmd, test_cmd
+    from . import cache_cmd, diff_cmd, doctor_cmd, test_cmd
     app.command("test")(test_cmd.test)
     app.command("diff")(diff_cmd.diff)
     app.command("doctor")(doctor_cmd.doctor)
+    app.add_typer(cache_cmd.app, name="cache")
 
 
 _register_extra_commands()
 
 
 def main() -> None:
+    quiet_blas()
     exit_on_sigterm()
     try:
         app()

@@ -9,10 +9,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import typer
-
 from ..errors import OptionError
-from .common import print_warnings
+from .common import echo, print_warnings
 from .render_one import print_stats, render_to
 
 
@@ -52,8 +50,8 @@ def run_render(scenes: list[Path], output: Path | None, out_dir: Path | None, jo
             print_stats(result)
             line = _disk_stats_line(renderer)
             if line:
-                typer.echo(line, err=True)
-    typer.echo(f"wrote {target}", err=True)
+                echo(line)
+    echo(f"wrote {target}")
     return 0
 
 

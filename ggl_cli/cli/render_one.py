@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import typer
+from .common import echo
 
 
 def _names(culled, most: int = 8) -> str:
@@ -18,9 +18,16 @@ def _names(culled, most: int = 8) -> str:
     return ", ".join(names) + (f", ... {len(culled) - most} more" if len(culled) > most else "")
 
 
+def _size(n: int) -> str:
+    if n >= 2 ** 20:
+        return f"{n / 2 ** 20:.1f} MB"
+    return f"{n / 2 ** 10:.1f} KB" if n else "0 B"
+
+
 def print_stats(result) -> None:
     """The ``--stats`` lines of one render (passes, draws, culling, uploads and reuse per resource
-    kind and for render targets, time) to stderr."""
+    kind and for render targets, what stays resident and idle and its estimated bytes, evictions,
+    time) to stderr."""
     s = result.stats
     rl = result.renderlist
     lines = [
@@ -30,15 +37,25 @@ def print_stats(result) -> None:
         f"drawn      {s.draws} draw calls, {s.instances} instances, {s.triangles} triangles",
         f"culled     {s.culled} objects" + (f" ({_names(rl.culled)})" if rl.culled else ""),
     ]
+    idle, size, idle_size = getattr(s, "idle", {}), getattr(s, "bytes", {}), getattr(s, "idle_bytes", {})
+    evicted = getattr(s, "evictions", {})
+
+    def memory(kind: str) -> str:
+        return (f", evicted {evicted.get(kind, 0)}, idle {idle.get(kind, 0)}; "
+                f"{_size(size.get(kind, 0))} ({_size(idle_size.get(kind, 0))} idle)")
     for kind in ("programs", "meshes", "textures"):
         lines.append(f"{kind:<10} uploaded {s.uploads.get(kind, 0)}, reused {s.reuses.get(kind, 0)}, "
-                     f"released {s.releases.get(kind, 0)}, resident {s.resident.get(kind, 0)}")
+                     f"released {s.releases.get(kind, 0)}, resident {s.resident.get(kind, 0)}" + memory(kind))
     t = s.targets
     lines.append(f"{'targets':<10} created {t.get('created', 0)}, reused {t.get('reused', 0)}, "
-                 f"released {t.get('released', 0)}, resident {t.get('resident', 0)}")
+                 f"released {t.get('released', 0)}, resident {t.get('resident', 0)}" + memory("targets"))
+    if size:
+        lines.append(f"{'gpu cache':<10} {_size(sum(size.values()))} resident, {_size(sum(idle_size.values()))} "
+                     f"idle of a {_size(getattr(s, 'budget', 0))} budget (GGL_GPU_CACHE_MB), "
+                     f"{sum(evicted.values())} evicted this frame")
     lines.append(f"time       {result.seconds * 1000:.1f} ms")
     for ln in lines:
-        typer.echo(ln, err=True)
+        echo(ln)
 
 
 def render_to(renderer, scene, target: Path):

@@ -49,6 +49,13 @@ def test(
     max_failed: float | None = typer.Option(None, "--max-failed", min=0.0, max=1.0,
                                                help="a scene fails when more than this fraction of pixels fail "
                                                     "(default: the scene's test: block, else 0.001)"),
+    blob_threshold: int | None = typer.Option(None, "--blob-threshold", min=0, max=255,
+                                              help="compactness test: pixels differing by more than N/255 "
+                                                   "must not hold a whole erosion square; 0: off "
+                                                   "(default: the scene's test: block, else 32)"),
+    blob_erode: int | None = typer.Option(None, "--blob-erode", min=0, max=64,
+                                          help="compactness test: edge of the erosion square in pixels; "
+                                               "0: off (default: the scene's test: block, else 3)"),
     report: Path | None = typer.Option(None, "--report", help="write DIR/report.html and DIR/results.json "
                                           "(default: ggl-report/, only when a scene did not pass)"),
     no_report: bool = typer.Option(False, "--no-report", help="never write the HTML/JSON report"),
@@ -70,7 +77,8 @@ def test(
         from ..golden.runner import DEFAULT_REPORT_DIR, GoldenRunner, TestOptions, expand_scenes, write_outputs
         options = TestOptions(goldens=goldens, update=update, threshold=threshold,
                               max_failed=max_failed, renderer_goldens=renderer_goldens,
-                              strict=strict, use_cache=not no_cache)
+                              strict=strict, use_cache=not no_cache,
+                              blob_threshold=blob_threshold, blob_erode=blob_erode)
         files = expand_scenes(scenes)
         with GoldenRunner(options) as runner:
             run = runner.run(files)

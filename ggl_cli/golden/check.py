@@ -16,7 +16,10 @@ From a name:
 - the failure files are ``<failures dir>/<name>.<kind>.png`` for the kinds in
   :data:`FAILURE_KINDS`: ``new`` (the image just made), ``diff`` (the absolute difference
   ×10) and ``mask`` (failing pixels in red over the dimmed golden), e.g.
-  ``_failures/orbit/frame_0003.diff.png``. Reports add ``flip`` (the FLIP error map).
+  ``_failures/orbit/frame_0003.diff.png``; when the compactness test found a blob, also
+  ``blob`` (:meth:`~ggl_cli.golden.compare.CompareResult.blob_image`: strongly differing
+  pixels in orange, the survivors of the erosion in yellow). Reports add ``flip`` (the
+  FLIP error map).
 
 Nothing here prints, renders or raises for a test outcome; the callers word the verdict
 for their own users (CLI lines, ``pytest.fail``, assertions).
@@ -95,12 +98,15 @@ def write_failure_files(failures_dir: str | Path, name: str, actual: np.ndarray,
                         compare: CompareResult | None = None,
                         extra: Mapping[str, np.ndarray | None] | None = None) -> dict[str, Path]:
     """Write the images that explain a verdict: ``new`` (``actual``), and with a
-    non-identical ``compare`` also ``diff`` and ``mask``, then each ``extra`` kind (a
-    report's ``flip``). Atomic writes, missing folders created. Returns ``{kind: path}``."""
+    non-identical ``compare`` also ``diff`` and ``mask`` (and ``blob`` when the compactness
+    test found one), then each ``extra`` kind (a report's ``flip``). Atomic
+    writes, missing folders created. Returns ``{kind: path}``."""
     images: dict[str, np.ndarray] = {"new": as_image(actual, "actual image")}
     if compare is not None and not compare.identical:
         images["diff"] = compare.diff_image()
         images["mask"] = compare.mask_image()
+        if not compare.blob_passed:
+            images["blob"] = compare.blob_image()
     for kind, img in (extra or {}).items():
         if img is not None:
             images[kind] = img

@@ -2,7 +2,9 @@
 
 Owns the mapping of :class:`~ggl_cli.golden.report.SceneResult` statuses onto JUnit:
 ``fail`` and ``missing`` are ``<failure>``, ``error`` is ``<error>``, ``pass`` and
-``updated`` pass (an update is noted in ``<system-out>``). One ``<testsuite>`` inside
+``updated`` pass (an update is noted in ``<system-out>``). A failure's text lists the
+metrics, the verdict of both tests of the rule (``fraction_passed``, ``blob_passed`` with
+``strong_pixels``, ``blob_pixels`` and ``blob_boxes``) and the tolerance. One ``<testsuite>`` inside
 ``<testsuites>``, both carrying ``tests``/``failures``/``errors``/``skipped`` counts; no
 timestamps or host names, so the same results give the same bytes. Written atomically.
 """
@@ -40,10 +42,11 @@ def _details(r: SceneResult) -> str:
     if c is not None:
         m = c.metrics()
         for key in ("actual_size", "expected_size", "failed_pixels", "total_pixels",
-                    "failed_fraction", "max_channel_diff", "mean_abs_diff", "rmse", "psnr"):
+                    "failed_fraction", "max_channel_diff", "mean_abs_diff", "rmse", "psnr",
+                    "fraction_passed", "strong_pixels", "blob_pixels", "blob_passed",
+                    "blob_boxes"):
             lines.append(f"{key}: {m[key]}")
-        lines.append(f"tolerance: pixel_threshold={c.tolerance.pixel_threshold} "
-                     f"max_failed_fraction={c.tolerance.max_failed_fraction}")
+        lines.append("tolerance: " + " ".join(f"{k}={v}" for k, v in c.tolerance.to_dict().items()))
     if r.flip_mean is not None:
         lines.append(f"flip_mean: {r.flip_mean:.6f}")
     if r.renderer_warning:

@@ -8,14 +8,16 @@ Owns the command-line options (``--update-goldens`` for the project's own tests,
 - ``ggl_scene_golden(scene, name=None, tolerance=None)`` renders a scene (a path to a
   YAML file, relative paths from the test's folder, or a dict) with a warm session
   renderer and compares the image the same way (golden name: the file's stem, or the
-  test's name for a dict). The tolerance is the argument, else the scene's ``test:``
-  block, else the default rule;
+  test's name for a dict). The tolerance is the argument (a
+  :class:`~ggl_cli.golden.compare.Tolerance`, compactness test included), else the
+  scene's ``test:`` block, else the default rule;
 - ``ggl_renderer``: the session's warm :class:`~ggl_cli.pipeline.Renderer` (one GL context).
 
 Both fixtures check with :func:`ggl_cli.golden.check.check_golden`, the same check as
 ``ggl test``. On a mismatch the new image, the amplified difference and the failing-pixel
 mask are saved as ``<test folder>/_failures/<name>.new.png``, ``.diff.png`` and
-``.mask.png`` (the names every golden user writes) and the test fails with the metrics.
+``.mask.png`` (plus ``.blob.png`` when the compactness test failed; the names every
+golden user writes) and the test fails with the metrics.
 With either update option, missing, unreadable or failing goldens are (re)written (with
 renderer metadata for scenes); passing ones are left untouched. Loaded into every pytest
 run, so nothing heavy is imported until a fixture is used.

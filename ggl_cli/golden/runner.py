@@ -84,20 +84,27 @@ def renderer_slug(renderer: str) -> str:
     return s[:80] or "unknown-renderer"
 
 
+#: The rule's fields, in the order of :class:`~ggl_cli.golden.compare.Tolerance`.
+TOLERANCE_FIELDS: tuple[str, ...] = ("pixel_threshold", "max_failed_fraction", "blob_threshold",
+                                     "blob_erode")
+
+
 def tolerance_for(settings: object | None, threshold: int | None = None,
-                  max_failed: float | None = None) -> Tolerance:
+                  max_failed: float | None = None, blob_threshold: int | None = None,
+                  blob_erode: int | None = None) -> Tolerance:
     """The rule for one scene: each CLI value (when given) overrides the scene's ``test:``
-    block, which overrides the default (5/255, 0.1 %). Fields are taken one by one."""
-    t = Tolerance()
-    pt, mf = t.pixel_threshold, t.max_failed_fraction
+    block, which overrides the default (5/255 on 0.1 %; no 3x3 blob over 32/255). Fields
+    are taken one by one."""
+    values = Tolerance().to_dict()
     if settings is not None:
-        pt = int(getattr(settings, "pixel_threshold", pt))
-        mf = float(getattr(settings, "max_failed_fraction", mf))
-    if threshold is not None:
-        pt = int(threshold)
-    if max_failed is not None:
-        mf = float(max_failed)
-    return Tolerance(pixel_threshold=pt, max_failed_fraction=mf)
+        for name in TOLERANCE_FIELDS:
+            values[name] = getattr(settings, name, values[name])
+    given = dict(zip(TOLERANCE_FIELDS, (threshold, max_failed, blob_threshold, blob_erode)))
+    values.update({k: v for k, v in given.items() if v is not None})
+    return Tolerance(pixel_threshold=int(values["pixel_threshold"]),
+                     max_failed_fraction=float(values["max_failed_fraction"]),
+                     blob_threshold=int(values["blob_threshold"]),
+                     blob_erode=int(values["blob_erode"]))
 
 
 def golden_metadata(renderer: Renderer, scene: Path) -> dict[str, str]:
@@ -111,7 +118,7 @@ def golden_metadata(renderer: Renderer, scene: Path) -> dict[str, str]:
 
 @dataclass(frozen=True)
 class TestOptions:
-    """What ``ggl test`` was asked to do (``threshold``/``max_failed`` None: not given)."""
+    """What ``ggl test`` was asked to do (a rule field None: not given on the command line)."""
 
     __test__ = False   # not a pytest test class
 
@@ -122,11 +129,18 @@ class TestOptions:
     renderer_goldens: bool = False
     strict: bool = False
     use_cache: bool = True
+    blob_threshold: int | None = None
+    blob_erode: int | None = None
 
     def __post_init__(self) -> None:
-        tolerance_for(None, self.threshold, self.max_failed)   # validates (OptionError)
+        self.tolerance(None)                                   # validates (OptionError)
         if Path(self.goldens).exists() and not Path(self.goldens).is_dir():
             raise OptionError(f"{self.goldens}: --goldens is not a directory")
+
+    def tolerance(self, settings: object | None) -> Tolerance:
+        """The rule for a scene with the ``test:`` block ``settings`` (None: no block)."""
+        return tolerance_for(settings, self.threshold, self.max_failed, self.blob_threshold,
+                             self.blob_erode)
 
 
 @dataclass
@@ -230,7 +244,7 @@ class GoldenRunner:
 
         try:
             parsed = load_scene(scene)
-            tol = tolerance_for(parsed.scene.test, self.options.threshold, self.options.max_failed)
+            tol = self.options.tolerance(parsed.scene.test)
             result = self.renderer.render(parsed)
         except GpuUnavailable:
             raise
@@ -332,6 +346,7 @@ class DiffOutcome:
     flip_mean: float | None
     diff_path: Path | None = None
     mask_path: Path | None = None
+    blob_path: Path | None = None
 
     @property
     def exit_code(self) -> int:
@@ -350,16 +365,18 @@ def _check_png_output(path: Path, what: str) -> None:
 
 def diff_files(a: str | Path, b: str | Path, tol: Tolerance | None = None, *,
                diff_out: str | Path | None = None, mask_out: str | Path | None = None,
-               flip: bool = True) -> DiffOutcome:
+               blob_out: str | Path | None = None, flip: bool = True) -> DiffOutcome:
     """Compare image ``a`` with the reference ``b`` under ``tol``; write the amplified
-    difference to ``diff_out`` and the failing-pixel mask to ``mask_out`` when given.
+    difference to ``diff_out``, the failing-pixel mask to ``mask_out`` and the compactness
+    test's picture (:meth:`~.compare.CompareResult.blob_image`) to ``blob_out`` when given.
 
     Missing or unreadable images raise :class:`~ggl_cli.errors.AssetError` (exit 2), a bad
     output path :class:`OptionError`; both are checked before anything is written."""
     from ggl_cli.golden.compare import compare_images, flip_mean, load_png, png_bytes
     from ggl_cli.golden.metadata import atomic_write_bytes
 
-    for out, what in ((diff_out, "-o/--output"), (mask_out, "--mask")):
+    outputs = ((diff_out, "-o/--output"), (mask_out, "--mask"), (blob_out, "--blob"))
+    for out, what in outputs:
         if out is not None:
             _check_png_output(Path(out), what)
     actual = load_png(a)
@@ -376,9 +393,11 @@ def diff_files(a: str | Path, b: str | Path, tol: Tolerance | None = None, *,
         outcome.diff_path = atomic_write_bytes(diff_out, png_bytes(cmp.diff_image()))
     if mask_out is not None:
         outcome.mask_path = atomic_write_bytes(mask_out, png_bytes(cmp.mask_image()))
+    if blob_out is not None:
+        outcome.blob_path = atomic_write_bytes(blob_out, png_bytes(cmp.blob_image()))
     return outcome
 
 
-__all__ = ["DEFAULT_REPORT_DIR", "DiffOutcome", "GoldenRunner", "TestOptions", "TestRun",
+__all__ = ["DEFAULT_REPORT_DIR", "TOLERANCE_FIELDS", "DiffOutcome", "GoldenRunner", "TestOptions", "TestRun",
            "Written", "diff_files", "expand_scenes", "golden_metadata", "judge_image",
            "renderer_slug", "run_golden_tests", "tolerance_for", "write_outputs"]

@@ -6,8 +6,11 @@ declared description, then walks the passes in order: bind the pass's target, cl
 the pass's :class:`~ggl_cli.renderlist.PassData` once into the ``PassData`` uniform block,
 and draw each item with its program, vertex layout, texture slots, own uniforms and render
 state. The target named ``output`` is read back. What the previous frame used but this one
-does not (programs, meshes, textures, targets) is released afterwards, so resources shared
-by consecutive frames stay resident and the rest are freed.
+does not (programs, meshes, textures, targets) becomes *idle* afterwards: it stays resident,
+so the next scene that needs it reuses it without an upload, until the estimated GPU memory
+of the idle objects exceeds the cache budget (``cache_mb``, default ``GGL_GPU_CACHE_MB`` or
+512 MB; 0 frees what no frame uses at once); then the least recently used are freed first.
+:meth:`Executor.trim` frees every idle object now; :meth:`Executor.release` frees everything.
 
 Strict mode (``strict=True``; the default when ``GGL_STRICT_GPU=1`` is set, as the test
 suite and ``--debug`` do) makes a uniform, texture slot or vertex attribute that a
@@ -26,6 +29,7 @@ from ..errors import OptionError, RenderFailure
 from ..renderlist import DrawItem, Pass, RenderList, TextureRef, graph_problems
 from . import passdata, shader_source
 from .context import create_context, gpu_info, output_limit_problems
+from .refcache import IdleLru, budget_bytes
 from .resources import ResourceManager
 from .state import StateApplier
 from .targets import GpuTarget, TargetPool
@@ -49,9 +53,14 @@ class FrameStats:
     passes: int = 0
     uploads: dict = field(default_factory=dict)    # kind -> count created this frame
     reuses: dict = field(default_factory=dict)
-    releases: dict = field(default_factory=dict)
-    resident: dict = field(default_factory=dict)
+    releases: dict = field(default_factory=dict)   # freed this frame (evictions included)
+    resident: dict = field(default_factory=dict)   # alive after the frame, idle included
     targets: dict = field(default_factory=dict)    # created, reused, released this frame; resident
+    evictions: dict = field(default_factory=dict)  # kind (targets too) -> idle objects evicted this frame
+    idle: dict = field(default_factory=dict)       # kind (targets too) -> idle objects after the frame
+    bytes: dict = field(default_factory=dict)      # kind (targets too) -> estimated resident bytes
+    idle_bytes: dict = field(default_factory=dict)  # kind (targets too) -> of those, idle
+    budget: int = 0                                # the idle budget, bytes
 
 
 @dataclass(eq=False)
@@ -64,14 +73,17 @@ class Frame:
 
 
 class Executor:
-    def __init__(self, library, ctx=None, backend: str | None = None, strict: bool | None = None):
+    def __init__(self, library, ctx=None, backend: str | None = None, strict: bool | None = None,
+                 cache_mb: float | None = None):
         self.ctx = ctx if ctx is not None else create_context(backend)
         self._owns_ctx = ctx is None
         self.info = gpu_info(self.ctx, backend or "egl")
         self.library = library
         self.strict = strict_default() if strict is None else strict
-        self.resources = ResourceManager(self.ctx, anisotropy=min(16.0, self.info.max_anisotropy or 16.0))
-        self.targets = TargetPool(self.ctx)
+        self.lru = IdleLru(budget_bytes(cache_mb))       # idle programs, meshes, textures, targets
+        self.resources = ResourceManager(self.ctx, anisotropy=min(16.0, self.info.max_anisotropy or 16.0),
+                                         lru=self.lru)
+        self.targets = TargetPool(self.ctx, lru=self.lru)
         self.state = StateApplier(self.ctx)
         self._pass_block: moderngl.Buffer | None = None  # the PassData uniform buffer
         self._held: list[tuple[str, object]] = []      # what the last frame acquired
@@ -92,6 +104,40 @@ class Executor:
         self._release_all()
         if self._owns_ctx:
             self.ctx.release()
+
+    def trim(self, keep_mb: float = 0.0) -> int:
+        """Free idle objects (those the last frame did not use), least recently used first,
+        until at most ``keep_mb`` of them remain (0: all). Returns how many were freed. For a
+        caller that knows what comes next (shots: release what no later shot uses)."""
+        if self._released:
+            return 0
+        self.make_current()
+        if keep_mb > 0:
+            return self.lru.enforce(budget_bytes(keep_mb))
+        return self.resources.trim() + self.targets.trim()
+
+    @property
+    def budget(self) -> int:
+        """The idle budget in bytes."""
+        return self.lru.budget
+
+    def memory(self) -> dict[str, dict[str, int]]:
+        """Per kind (programs, meshes, textures, targets): resident and idle counts and
+        estimated bytes, and the evictions so far."""
+        out = {k: {"resident": len(c), "idle": c.idle_count(), "bytes": c.bytes(), "idle_bytes": c.idle_bytes(),
+                   "evictions": c.counters.evictions} for k, c in self.resources.caches().items()}
+        t = self.targets
+        out["targets"] = {"resident": len(t), "idle": t.idle_count(), "bytes": t.bytes(),
+                          "idle_bytes": t.idle_bytes(), "evictions": t.stats.evicted}
+        return out
+
+    def live_objects(self) -> int:
+        """GL objects this executor holds between frames: cached programs, meshes (two
+        buffers each), textures, the pooled targets' framebuffers and attachments, and the pass
+        block (soak tests compare it with the objects moderngl has alive)."""
+        res = self.resources
+        return (len(res.programs.cache) + 2 * len(res.meshes.cache) + len(res.textures.cache)
+                + self.targets.gl_objects() + (self._pass_block is not None))
 
     def _release_all(self) -> None:
         self._release_held(self._held)
@@ -143,7 +189,8 @@ class Executor:
         caches = self.resources.caches()
         before = {k: (c.counters.uploads, c.counters.reuses, c.counters.releases) for k, c in caches.items()}
         pool = self.targets.stats
-        pool_before = (pool.created, pool.reused, pool.released)
+        pool_before = (pool.created, pool.reused, pool.released, pool.evicted)
+        evicted_before = {k: c.counters.evictions for k, c in caches.items()}
         held: list[tuple[str, object]] = []
         stats = FrameStats(culled=len(rl.culled), passes=len(rl.passes))
         try:
@@ -166,6 +213,10 @@ class Executor:
             stats.resident[k] = len(c)
         stats.targets = {"created": pool.created - pool_before[0], "reused": pool.reused - pool_before[1],
                          "released": pool.released - pool_before[2], "resident": len(self.targets)}
+        for k, m in self.memory().items():
+            stats.evictions[k] = m["evictions"] - (evicted_before[k] if k in evicted_before else pool_before[3])
+            stats.idle[k], stats.bytes[k], stats.idle_bytes[k] = m["idle"], m["bytes"], m["idle_bytes"]
+        stats.budget = self.lru.budget
         return Frame(pixels=pixels, stats=stats, frame=rl.frame)
 
     def _upload_pass_data(self, p: Pass) -> None:

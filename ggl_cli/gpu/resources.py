@@ -1,5 +1,10 @@
 """GPU resources by kind behind one facade: programs, meshes and textures, each a
-reference-counted cache keyed by what defines it (program key, mesh key, texture key)."""
+reference-counted cache keyed by what defines it (program key, mesh key, texture key).
+
+The three caches share one :class:`~ggl_cli.gpu.refcache.IdleLru` (and its budget) with the
+render-target pool: what no frame uses stays resident until the idle bytes exceed the budget.
+Bytes are estimates: a mesh's vertex + index buffer sizes, a texture's RGBA8 pixels with its
+mipmap chain, a program :data:`PROGRAM_BYTES`."""
 
 from __future__ import annotations
 
@@ -11,13 +16,42 @@ import numpy as np
 from ..errors import RenderFailure
 from ..renderlist import ProgramKey, TextureRef
 from . import passdata, shader_source
-from .refcache import RefCache
+from .refcache import IdleLru, RefCache
 
 if TYPE_CHECKING:
     import moderngl
 
 GL_SRGB8_ALPHA8 = 0x8C43
 GL_RGBA8 = 0x8058
+#: A linked program's share of the budget: small, so programs are evicted last in practice.
+PROGRAM_BYTES = 64 * 1024
+
+
+def texture_bytes(width: int, height: int, mipmaps: bool, components: int = 4) -> int:
+    """RGBA8 pixels of a texture, with every mipmap level down to 1x1 when it has them."""
+    total = 0
+    w, h = max(1, width), max(1, height)
+    while True:
+        total += w * h * components
+        if not mipmaps or (w == 1 and h == 1):
+            return total
+        w, h = max(1, w // 2), max(1, h // 2)
+
+
+def file_family(key: str) -> tuple[str, str] | None:
+    """``path@version`` -> (path, version): an edited file's older GPU copies are dropped."""
+    if key.startswith("builtin:") or "@" not in key:
+        return None
+    path, version = key.rsplit("@", 1)
+    return path, version
+
+
+def _mesh_family(key) -> tuple[str, str] | None:
+    return file_family(key) if isinstance(key, str) and key.startswith("file:") else None
+
+
+def _texture_family(ref) -> tuple[str, str] | None:
+    return file_family(ref.key) if isinstance(ref, TextureRef) else None
 
 
 @dataclass
@@ -42,9 +76,10 @@ def _program_error(key: ProgramKey, exc: Exception) -> RenderFailure:
 
 
 class ProgramManager:
-    def __init__(self, ctx):
+    def __init__(self, ctx, lru: IdleLru | None = None):
         self.ctx = ctx
-        self.cache: RefCache = RefCache("programs", free=lambda p: p.release())
+        self.cache: RefCache = RefCache("programs", free=lambda p: p.release(),
+                                        size=lambda key, p: PROGRAM_BYTES, lru=lru if lru is not None else IdleLru())
 
     def acquire(self, key: ProgramKey):
         def create():
@@ -69,20 +104,22 @@ class ProgramManager:
         self.cache.release(key)
 
 
+def _mesh_bytes(key, mesh: GpuMesh) -> int:
+    return sum(buf.size for buf in (mesh.vbo, mesh.ibo) if buf is not None)
+
+
 class MeshManager:
-    def __init__(self, ctx):
+    def __init__(self, ctx, lru: IdleLru | None = None):
         self.ctx = ctx
-        self.cache: RefCache = RefCache("meshes", free=lambda m: m.release())
+        self.cache: RefCache = RefCache("meshes", free=lambda m: m.release(), size=_mesh_bytes,
+                                        lru=lru if lru is not None else IdleLru(), family=_mesh_family)
 
     def acquire(self, key: str, data_fn):
         def create() -> GpuMesh:
             data = data_fn()
-            cols = [data.positions, data.normals, data.uvs]
-            if data.colors is not None:
-                cols.append(data.colors)
-            interleaved = np.ascontiguousarray(np.concatenate(cols, axis=1), dtype=np.float32)
-            vbo = self.ctx.buffer(interleaved.tobytes())
-            ibo = self.ctx.buffer(np.ascontiguousarray(data.indices, np.uint32).tobytes())
+            interleaved = data.vertex_array()          # the GPU layout; no copy for a cached mesh
+            vbo = self.ctx.buffer(interleaved)
+            ibo = self.ctx.buffer(np.ascontiguousarray(data.indices, np.uint32))
             return GpuMesh(vbo, ibo, data.colors is not None, data.triangle_count, int(interleaved.shape[1]))
         return self.cache.acquire(key, create)
 
@@ -90,11 +127,16 @@ class MeshManager:
         self.cache.release(key)
 
 
+def _texture_bytes(ref, tex) -> int:          # ref: TextureRef
+    return texture_bytes(tex.width, tex.height, ref.mipmaps)
+
+
 class TextureManager:
-    def __init__(self, ctx, anisotropy: float = 16.0):
+    def __init__(self, ctx, anisotropy: float = 16.0, lru: IdleLru | None = None):
         self.ctx = ctx
         self.anisotropy = anisotropy
-        self.cache: RefCache = RefCache("textures", free=lambda t: t.release())
+        self.cache: RefCache = RefCache("textures", free=lambda t: t.release(), size=_texture_bytes,
+                                        lru=lru if lru is not None else IdleLru(), family=_texture_family)
 
     def acquire(self, ref: TextureRef, image_fn):
         def create():
@@ -121,18 +163,24 @@ class TextureManager:
 
 
 class ResourceManager:
-    """The facade: one manager per resource kind (the thesis's chapter-5 split)."""
+    """The facade: one manager per resource kind (the thesis's chapter-5 split), sharing ``lru``
+    (default: its own, budget 0: free what no frame uses at once)."""
 
-    def __init__(self, ctx, anisotropy: float = 16.0):
-        self.programs = ProgramManager(ctx)
-        self.meshes = MeshManager(ctx)
-        self.textures = TextureManager(ctx, anisotropy)
+    def __init__(self, ctx, anisotropy: float = 16.0, lru: IdleLru | None = None):
+        self.lru = lru if lru is not None else IdleLru()
+        self.programs = ProgramManager(ctx, self.lru)
+        self.meshes = MeshManager(ctx, self.lru)
+        self.textures = TextureManager(ctx, anisotropy, self.lru)
 
     def caches(self) -> dict[str, RefCache]:
         return {"programs": self.programs.cache, "meshes": self.meshes.cache, "textures": self.textures.cache}
 
     def live_count(self) -> int:
         return sum(len(c) for c in self.caches().values())
+
+    def trim(self) -> int:
+        """Free every idle program, mesh and texture; returns how many."""
+        return sum(cache.trim() for cache in self.caches().values())
 
     def release(self) -> None:
         for cache in self.caches().values():

@@ -10,7 +10,11 @@ face of the cube.
 
 :class:`TargetPool` hands out targets by description: a frame acquires one per declared
 target (two targets with equal descriptions get two objects), targets are created only when
-the pool has no free one, and after a frame the ones it did not use are released.
+the pool has no free one. After a frame, the targets it used are kept for the next one; those
+it did not use become idle in the executor's :class:`~ggl_cli.gpu.refcache.IdleLru` (their
+bytes: :meth:`TargetDesc.bytes`), reused by a later frame that declares the same
+description, freed least recently used first when the idle bytes exceed the budget (budget
+0: at the end of the first frame that does not use them), or by :meth:`TargetPool.trim`.
 """
 
 from __future__ import annotations
@@ -20,6 +24,7 @@ from typing import TYPE_CHECKING, cast
 
 from ..errors import RenderFailure
 from ..renderlist import TargetDesc
+from .refcache import IdleLru
 
 if TYPE_CHECKING:
     import moderngl
@@ -79,6 +84,10 @@ class GpuTarget:
         assert self.face_color is not None                # cube targets always have a face texture
         cube.write(face, self.face_color.read())
 
+    def gl_objects(self) -> int:
+        """The GL objects it holds (framebuffer, colour, depth, cube face texture)."""
+        return sum(obj is not None for obj in (self.fbo, self.face_color, self.depth, self.color))
+
     def release(self) -> None:
         for obj in (self.fbo, self.face_color, self.depth, self.color):
             if obj is not None:
@@ -90,20 +99,28 @@ class GpuTarget:
 class PoolStats:
     created: int = 0
     reused: int = 0
-    released: int = 0
+    released: int = 0     # freed for any reason
+    evicted: int = 0      # of those: idle ones freed by the budget
 
 
 @dataclass(eq=False)
 class TargetPool:
     ctx: object
+    lru: IdleLru = field(default_factory=IdleLru)     # the executor's (shared); own one: budget 0
     free: dict[TargetDesc, list[GpuTarget]] = field(default_factory=dict)    # not used by the current frame
     busy: dict[TargetDesc, list[GpuTarget]] = field(default_factory=dict)    # acquired this frame
     stats: PoolStats = field(default_factory=PoolStats)
+    _idle: set[GpuTarget] = field(default_factory=set)    # in ``free`` and not used by the last frame
 
     def acquire(self, desc: TargetDesc) -> GpuTarget:
         spare = self.free.get(desc)
         if spare:
-            t = spare.pop()
+            t = spare.pop()                       # the most recently used one
+            if not spare:
+                del self.free[desc]
+            if t in self._idle:
+                self._idle.discard(t)
+                self.lru.remove(self, t)
             self.stats.reused += 1
         else:
             t = GpuTarget.create(self.ctx, desc)
@@ -112,20 +129,62 @@ class TargetPool:
         return t
 
     def end_frame(self) -> None:
-        """The frame is done: keep what it used for the next frame, release the rest."""
+        """The frame is done: keep what it used for the next frame; what it did not use
+        becomes idle (then the budget applies)."""
         for targets in self.free.values():
             for t in targets:
-                t.release()
-                self.stats.released += 1
-        self.free, self.busy = self.busy, {}
+                if t not in self._idle:
+                    self._idle.add(t)
+                    self.lru.add(self, t, t.desc.bytes())
+        for desc, targets in self.busy.items():
+            self.free.setdefault(desc, []).extend(targets)     # most recently used last
+        self.busy = {}
+        self.lru.enforce()
+
+    def _evict(self, key) -> None:
+        """Called by the LRU (the target is already off its list)."""
+        self._free(key)
+        self.stats.evicted += 1
+
+    def _free(self, t: GpuTarget) -> None:
+        self._idle.discard(t)
+        group = self.free.get(t.desc, [])
+        if t in group:
+            group.remove(t)
+            if not group:
+                del self.free[t.desc]
+        t.release()
+        self.stats.released += 1
+
+    def trim(self) -> int:
+        """Free every idle target now; returns how many."""
+        idle = list(self._idle)
+        for t in idle:
+            self.lru.remove(self, t)
+            self._free(t)
+        return len(idle)
 
     def __len__(self) -> int:
         return sum(len(v) for v in self.free.values()) + sum(len(v) for v in self.busy.values())
+
+    def idle_count(self) -> int:
+        return len(self._idle)
+
+    def gl_objects(self) -> int:
+        return sum(t.gl_objects() for group in (self.free, self.busy) for ts in group.values() for t in ts)
+
+    def bytes(self) -> int:
+        return sum(t.desc.bytes() for group in (self.free, self.busy) for ts in group.values() for t in ts)
+
+    def idle_bytes(self) -> int:
+        return sum(t.desc.bytes() for t in self._idle)
 
     def release(self) -> None:
         for group in (self.free, self.busy):
             for targets in group.values():
                 for t in targets:
+                    self.lru.remove(self, t)
                     t.release()
                     self.stats.released += 1
             group.clear()
+        self._idle.clear()

@@ -238,10 +238,18 @@ class Animation(Strict):
 
 
 class TestSettings(Strict):
-    """Per-scene golden comparison rule used by ``ggl test``."""
+    """Per-scene golden comparison rule used by ``ggl test`` (see ggl_cli.golden.compare)."""
 
-    pixel_threshold: int = Field(5, ge=0, le=255)
-    max_failed_fraction: float = Field(0.001, ge=0, le=1)
+    pixel_threshold: int = Field(5, ge=0, le=255, description=(
+        "a pixel fails when a channel differs by more than this (out of 255)"))
+    max_failed_fraction: float = Field(0.001, ge=0, le=1, description=(
+        "the image fails when more than this fraction of its pixels fail"))
+    blob_threshold: int = Field(32, ge=0, le=255, description=(
+        "compactness test: pixels differing by more than this (out of 255) must not hold a "
+        "whole blob_erode x blob_erode square; 0 turns the test off"))
+    blob_erode: int = Field(3, ge=0, le=64, description=(
+        "compactness test: edge in pixels of the erosion square (1: any pixel over "
+        "blob_threshold fails); 0 turns the test off"))
 
 
 class Scene(Strict):

@@ -82,10 +82,10 @@ def _semantic_diagnostics(scene: m.Scene, marks: Marks, path: Path) -> list[Diag
                 add(f.loc, f"unsupported mesh file type '{suffix or f.written}': supported are "
                     + ", ".join(MESH_EXTENSIONS))
                 continue
-        if not f.path.exists():
-            add(f.loc, f"{f.kind} file not found: {f.path}")
-        elif f.path.is_dir():
-            add(f.loc, f"{f.kind} path is a directory, expected a file: {f.path}")
+        from ..assets.files import asset_path_problem
+        problem = asset_path_problem(f.path, f.kind)
+        if problem:
+            add(f.loc, problem)
 
     if scene.ground is not None:
         check_material(scene.ground.material, ("ground", "material"))

@@ -22,7 +22,7 @@ def file_signature(path: Path) -> tuple:
     """What identifies one version of a file (the asset library keys files the same way)."""
     try:
         st = os.stat(path)
-    except OSError:
+    except (OSError, ValueError):
         return (str(path), None)
     return (str(path), st.st_mtime_ns, st.st_size, st.st_ino)
 

@@ -40,11 +40,8 @@ class SceneRenderer(Protocol):
 def referenced_files(scene_path: Path) -> set[Path]:
     """Best effort, for a scene that failed: the files it *names* (meshes, textures, and the
     MTL beside each OBJ), so that creating a missing asset re-renders. Never raises."""
-    try:
-        import yaml
-        data = yaml.safe_load(scene_path.read_text(encoding="utf-8"))
-    except Exception:
-        return set()
+    from ..io.yamlmarks import load_yaml_best_effort
+    data = load_yaml_best_effort(scene_path)     # the loader's limits: an alias bomb gives None
     if not isinstance(data, dict):
         return set()
     out: set[Path] = set()
