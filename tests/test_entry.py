@@ -88,3 +88,13 @@ def test_the_fast_path_never_loads_typer(tmp_path):
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path, timeout=120)
     assert proc.stdout.split() == ["0", "False", "False"], proc.stderr
     assert (tmp_path / "o.png").exists()
+
+
+def test_the_fast_path_writes_the_committed_golden_byte_for_byte(tmp_path):
+    """What the Quick start promises: ``ggl render scenes/showcase.yaml`` (fast path, GL context
+    started on a thread) writes exactly tests/goldens/showcase.png, metadata included."""
+    root = Path(__file__).resolve().parents[1]
+    out = tmp_path / "showcase.png"
+    proc = _run("ggl_cli.cli.entry", ["render", str(root / "scenes" / "showcase.yaml"), "-o", str(out)], tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert out.read_bytes() == (root / "tests" / "goldens" / "showcase.png").read_bytes()
