@@ -104,15 +104,20 @@ def bench_process(repeat: int) -> float:
     showcase = ROOT / "scenes" / "showcase.yaml"
     with tempfile.TemporaryDirectory() as d:
         out = Path(d) / "s.png"
-        ggl = [sys.executable, "-m", "ggl_cli.cli.main", "render", str(showcase), "-o", str(out)]
+        # the `ggl` executable, as users run it (its fast path for a plain render skips typer)
+        ggl = [str(Path(sys.executable).parent / "ggl"), "render", str(showcase), "-o", str(out)]
         floor = [sys.executable, "-c", "import moderngl; moderngl.create_standalone_context(backend='egl')"]
         # as users run it: byte-code cached (pip writes .pyc at install; a checkout writes them
         # on first run unless PYTHONDONTWRITEBYTECODE is set, as it is in some sandboxes)
         env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
         run = lambda cmd: subprocess.run(cmd, check=True, capture_output=True, env=env)  # noqa: E731
         t_ggl, t_floor = interleaved(lambda: run(ggl), lambda: run(floor), repeat)
+        full = [sys.executable, "-m", "ggl_cli.cli.main", "render", str(showcase), "-o", str(out)]
+        t_fast, t_full = interleaved(lambda: run(ggl), lambda: run(full), repeat)
     print(f"[2] `ggl render scenes/showcase.yaml` whole process: {t_ggl:.3f} s (target <= 0.6 s) | "
           f"python+EGL context floor {t_floor:.3f} s | ratio {t_ggl / t_floor:.2f}")
+    print(f"    the executable's fast path {t_fast:.3f} s vs the full typer command line {t_full:.3f} s "
+          f"(ratio {t_fast / t_full:.2f})")
     return t_ggl
 
 
