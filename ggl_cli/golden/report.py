@@ -28,6 +28,7 @@ from ggl_cli.golden.results import (
     STATUSES,
     SceneResult,
     count_statuses,
+    percent,
     sort_results,
 )
 
@@ -51,14 +52,6 @@ def _finite(x: float | None) -> float | None:
     if x is None or not math.isfinite(x):
         return None
     return float(x)
-
-
-def _pct(x: float) -> str:
-    if x == 0:
-        return "0 %"
-    if x < 0.0001:
-        return "<0.01 %"
-    return f"{x * 100:.2f} %"
 
 
 def _posix(p: Path | None) -> str | None:
@@ -166,7 +159,7 @@ def github_summary_markdown(results: Sequence[SceneResult], max_rows: int = 500)
         c = r.compare
         failed = maxd = blob = ""
         if c is not None and not c.size_mismatch:
-            failed = _pct(c.failed_fraction)
+            failed = percent(c.failed_fraction)
             maxd = str(c.max_channel_diff)
             blob = str(c.blob_pixels) if c.tolerance.blob_enabled else "off"
         elif c is not None:

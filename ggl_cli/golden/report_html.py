@@ -26,7 +26,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from ggl_cli.golden.compare import HEAT_TICKS, CompareResult, Tolerance, heat_position, heat_ramp, png_bytes
-from ggl_cli.golden.results import SceneResult, count_statuses
+from ggl_cli.golden.results import SceneResult, count_statuses, percent
 
 #: Hover zones of a swipe view: the line follows the pointer in this many steps.
 SWIPE_STEPS = 40
@@ -128,14 +128,6 @@ def page_css() -> str:
 
 
 # -- small pieces -------------------------------------------------------------------------
-
-def _pct(x: float) -> str:
-    if x == 0:
-        return "0 %"
-    if x < 0.0001:
-        return "<0.01 %"
-    return f"{x * 100:.2f} %"
-
 
 def _data_uri(image: np.ndarray) -> str:
     return "data:image/png;base64," + base64.b64encode(png_bytes(image)).decode("ascii")
@@ -255,7 +247,7 @@ def _blob_item(c: CompareResult) -> str:
 def _compare_items(c: CompareResult) -> list[str]:
     if c.size_mismatch:
         return ["size mismatch: new {}x{}, golden {}x{}".format(*c.actual_size, *c.expected_size)]
-    items = [f"failed: {_pct(c.failed_fraction)} ({c.failed_pixels} / {c.total_pixels} px) "
+    items = [f"failed: {percent(c.failed_fraction)} ({c.failed_pixels} / {c.total_pixels} px) "
              f"{_verdict(c.fraction_passed)}", _blob_item(c),
              f"max diff: {c.max_channel_diff} / 255"]
     if c.mean_abs_diff is not None:

@@ -89,6 +89,15 @@ def sort_results(results: Iterable[SceneResult]) -> list[SceneResult]:
     return sorted(results, key=lambda r: STATUS_ORDER[r.status])
 
 
+def percent(x: float) -> str:
+    """A fraction as the report writes it: ``0 %``, ``<0.01 %`` or two decimals."""
+    if x == 0:
+        return "0 %"
+    if x < 0.0001:
+        return "<0.01 %"
+    return f"{x * 100:.2f} %"
+
+
 def count_statuses(results: Iterable[SceneResult]) -> dict[str, int]:
     """``{"total": n, "pass": .., "fail": .., "missing": .., "updated": .., "error": ..}``."""
     counts = {"total": 0, **{s: 0 for s in STATUSES}}
