@@ -16,11 +16,9 @@ import stat as _stat
 from pathlib import Path
 
 from ..errors import AssetError
+from ..io.paths import special_kind
 
 SHOWN_PATH_CHARS = 200
-
-_KINDS = ((_stat.S_ISFIFO, "a FIFO (named pipe)"), (_stat.S_ISCHR, "a character device"),
-          (_stat.S_ISBLK, "a block device"), (_stat.S_ISSOCK, "a socket"))
 
 
 def shown(p: str | os.PathLike[str]) -> str:
@@ -29,17 +27,6 @@ def shown(p: str | os.PathLike[str]) -> str:
     if len(s) <= SHOWN_PATH_CHARS:
         return s
     return s[: SHOWN_PATH_CHARS - 40] + f"... ({len(s):,} characters)"
-
-
-def special_kind(mode: int) -> str | None:
-    """What a non-regular, non-directory file is ("a FIFO (named pipe)", "a character device",
-    ...), or None for a regular file or a folder."""
-    if _stat.S_ISREG(mode) or _stat.S_ISDIR(mode):
-        return None
-    for test, name in _KINDS:
-        if test(mode):
-            return name
-    return "not a regular file"
 
 
 def os_problem(e: OSError) -> str:

@@ -51,6 +51,7 @@ from yaml import (  # the event classes (yaml.events)
 )
 
 from ..errors import Diagnostic, OptionError, SceneError
+from .paths import special_kind
 
 Loc = tuple[Any, ...]
 
@@ -258,17 +259,6 @@ dotted_path = _dotted
 
 # ----------------------------------------------------------------------------- reading
 
-_KIND = ((_stat.S_ISFIFO, "a FIFO (named pipe)"), (_stat.S_ISCHR, "a character device"),
-         (_stat.S_ISBLK, "a block device"), (_stat.S_ISSOCK, "a socket"))
-
-
-def _not_regular(mode: int) -> str:
-    for test, name in _KIND:
-        if test(mode):
-            return name
-    return "not a regular file"
-
-
 def read_scene_bytes(path: str | Path, limits: YamlLimits | None = None) -> bytes:
     """The bytes of a scene file, refusing (SceneError) anything that is not a regular file
     (a FIFO would block, a device never ends) and files over ``limits.max_bytes``, before
@@ -291,7 +281,7 @@ def read_scene_bytes(path: str | Path, limits: YamlLimits | None = None) -> byte
             if _stat.S_ISDIR(st.st_mode):
                 raise SceneError(Diagnostic(file, message="is a directory, expected a scene file"))
             if not _stat.S_ISREG(st.st_mode):
-                raise SceneError(Diagnostic(file, message=f"is {_not_regular(st.st_mode)}, not a regular file; "
+                raise SceneError(Diagnostic(file, message=f"is {special_kind(st.st_mode)}, not a regular file; "
                                                           "scene files must be regular files"))
             if st.st_size > limits.max_bytes:
                 raise SceneError(_too_big(file, st.st_size, limits))
