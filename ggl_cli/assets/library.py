@@ -20,7 +20,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..errors import AssetError, OptionError, Warnings
+from ..budget import budget_bytes as parse_budget
+from ..errors import AssetError, Warnings
 from .meshdata import MeshData
 
 if TYPE_CHECKING:
@@ -45,15 +46,7 @@ DEFAULT_BUDGET_MB = 256.0
 
 def budget_bytes(mb: float | None = None) -> int:
     """``mb`` (or ``GGL_ASSET_CACHE_MB``, or the default) in bytes."""
-    if mb is None:
-        text = os.environ.get(BUDGET_ENV, "").strip()
-        try:
-            mb = float(text) if text else DEFAULT_BUDGET_MB
-        except ValueError:
-            raise OptionError(f"{BUDGET_ENV}={text!r}: expected a number of megabytes (0 = drop at once)") from None
-    if not mb >= 0:
-        raise OptionError(f"asset cache budget {mb!r} MB: must be 0 or more")
-    return int(mb * 2 ** 20)
+    return parse_budget(mb, BUDGET_ENV, DEFAULT_BUDGET_MB, "asset cache budget", "drop at once")
 
 
 def _nbytes(data) -> int:
@@ -175,28 +168,33 @@ class AssetLibrary:
         dropped first."""
         self._in_use = (set(mesh_keys), set(image_keys))
         self._drop_stale()
-        idle = [(self._used.get((kind, k), 0), kind, k) for kind, store, keep in
-                (("mesh", self._meshes, mesh_keys), ("image", self._images, image_keys))
-                for k in store if k not in keep and not k.startswith("builtin:")]
-        total = sum(_nbytes(self._store(kind)[k]) for _, kind, k in idle)
-        for _, kind, k in sorted(idle):
+        idle = sorted((self._used.get((kind, k), 0), kind, k, _nbytes(v))
+                      for kind, k, v in self._idle(*self._in_use))
+        total = sum(n for *_, n in idle)
+        for _, kind, k, n in idle:
             if total <= self.budget:
                 break
-            total -= _nbytes(self._store(kind)[k])
+            total -= n
             self._forget(kind, k)
             self.stats.evictions += 1
 
     def trim(self) -> None:
         """Drop every idle CPU copy: keep only what the last :meth:`retain_only` was told is in
         use (and built-in meshes)."""
-        for kind, keep in zip(("mesh", "image"), self._in_use):
-            for k in [k for k in self._store(kind) if k not in keep and not k.startswith("builtin:")]:
-                self._forget(kind, k)
+        for kind, k, _ in list(self._idle(*self._in_use)):
+            self._forget(kind, k)
 
     def idle_bytes(self, mesh_keys: Collection[str] = (), image_keys: Collection[str] = ()) -> int:
         """Bytes of the decoded meshes and images outside the given keys (built-ins not counted)."""
-        return sum(_nbytes(v) for store, keep in ((self._meshes, mesh_keys), (self._images, image_keys))
-                   for k, v in store.items() if k not in keep and not k.startswith("builtin:"))
+        return sum(_nbytes(v) for _, _, v in self._idle(mesh_keys, image_keys))
+
+    def _idle(self, mesh_keys: Collection[str], image_keys: Collection[str]):
+        """(kind, key, data) of the decoded meshes and images outside the given keys (built-ins are
+        never idle)."""
+        for kind, store, keep in (("mesh", self._meshes, mesh_keys), ("image", self._images, image_keys)):
+            for k, v in store.items():
+                if k not in keep and not k.startswith("builtin:"):
+                    yield kind, k, v
 
     def _store(self, kind: str) -> dict:
         return self._meshes if kind == "mesh" else self._images

@@ -189,8 +189,8 @@ class Executor:
         caches = self.resources.caches()
         before = {k: (c.counters.uploads, c.counters.reuses, c.counters.releases) for k, c in caches.items()}
         pool = self.targets.stats
-        pool_before = (pool.created, pool.reused, pool.released, pool.evicted)
-        evicted_before = {k: c.counters.evictions for k, c in caches.items()}
+        pool_before = (pool.created, pool.reused, pool.released)
+        evicted_before = {k: c.counters.evictions for k, c in caches.items()} | {"targets": pool.evicted}
         held: list[tuple[str, object]] = []
         stats = FrameStats(culled=len(rl.culled), passes=len(rl.passes))
         try:
@@ -214,7 +214,7 @@ class Executor:
         stats.targets = {"created": pool.created - pool_before[0], "reused": pool.reused - pool_before[1],
                          "released": pool.released - pool_before[2], "resident": len(self.targets)}
         for k, m in self.memory().items():
-            stats.evictions[k] = m["evictions"] - (evicted_before[k] if k in evicted_before else pool_before[3])
+            stats.evictions[k] = m["evictions"] - evicted_before[k]
             stats.idle[k], stats.bytes[k], stats.idle_bytes[k] = m["idle"], m["bytes"], m["idle_bytes"]
         stats.budget = self.lru.budget
         return Frame(pixels=pixels, stats=stats, frame=rl.frame)
@@ -238,7 +238,8 @@ class Executor:
             fbo.depth_mask = True                      # glClear honours the write masks
             if fbo.color_attachments:
                 fbo.color_mask = (True,) * 4
-            r, g, b, a = tuple(p.clear_color or (0.0, 0.0, 0.0)) + (1.0,) * (4 - len(p.clear_color or (0, 0, 0)))
+            rgb = p.clear_color or (0.0, 0.0, 0.0)
+            r, g, b, a = (*rgb, 1.0) if len(rgb) == 3 else rgb
             fbo.clear(r, g, b, a, depth=1.0 if p.clear_depth is None else p.clear_depth)
         self._upload_pass_data(p)
         for item in p.items:

@@ -15,13 +15,12 @@ texture cannot be used again), and one still in use is freed as soon as it goes 
 
 from __future__ import annotations
 
-import os
 from collections import OrderedDict
 from collections.abc import Callable, Hashable, Iterator
 from dataclasses import dataclass, field
 from typing import Generic, Protocol, TypeVar
 
-from ..errors import OptionError
+from ..budget import budget_bytes as parse_budget
 
 T = TypeVar("T")
 
@@ -29,19 +28,9 @@ BUDGET_ENV = "GGL_GPU_CACHE_MB"
 DEFAULT_BUDGET_MB = 512.0
 
 
-def budget_bytes(mb: float | None = None, env: str = BUDGET_ENV, default_mb: float = DEFAULT_BUDGET_MB) -> int:
-    """A budget in bytes: ``mb`` if given, else the environment variable ``env`` (MB), else
-    ``default_mb``. Negative or unreadable values are an :class:`OptionError` (a typo must not
-    go unnoticed)."""
-    if mb is None:
-        text = os.environ.get(env, "").strip()
-        try:
-            mb = float(text) if text else default_mb
-        except ValueError:
-            raise OptionError(f"{env}={text!r}: expected a number of megabytes (0 = free at once)") from None
-    if not mb >= 0:                      # also NaN
-        raise OptionError(f"cache budget {mb!r} MB: must be 0 or more")
-    return int(mb * 2 ** 20)
+def budget_bytes(mb: float | None = None) -> int:
+    """The idle GPU budget in bytes: ``mb``, else ``GGL_GPU_CACHE_MB``, else the default."""
+    return parse_budget(mb, BUDGET_ENV, DEFAULT_BUDGET_MB, "cache budget", "free at once")
 
 
 class _Evictable(Protocol):
@@ -149,16 +138,19 @@ class RefCache(Generic[T]):
         self.lru.enforce()
 
     # -- superseded file versions ------------------------------------------------------------
+    def _family(self, key: Hashable) -> tuple[Hashable, Hashable] | None:
+        return self.family(key) if self.family is not None else None
+
     def _file(self, key: Hashable) -> Hashable | None:
-        fam = self.family(key) if self.family is not None else None
+        fam = self._family(key)
         return fam[0] if fam is not None else None
 
     def _stale(self, key: Hashable) -> bool:
-        fam = self.family(key) if self.family is not None else None
+        fam = self._family(key)
         return fam is not None and self._latest.get(fam[0], fam[1]) != fam[1]
 
     def _supersede(self, key: Hashable) -> None:
-        fam = self.family(key) if self.family is not None else None
+        fam = self._family(key)
         if fam is None:
             return
         self._latest[fam[0]] = fam[1]
@@ -171,7 +163,7 @@ class RefCache(Generic[T]):
         entry = self._items.pop(key)
         self.free(entry.obj)
         self.counters.releases += 1
-        fam = self.family(key) if self.family is not None else None
+        fam = self._family(key)
         if fam is not None and not any(self._file(k) == fam[0] for k in self._items):
             self._latest.pop(fam[0], None)      # nothing of that file is left
 
@@ -182,7 +174,7 @@ class RefCache(Generic[T]):
 
     def trim(self) -> int:
         """Free every idle object now; returns how many."""
-        idle = [k for k, e in self._items.items() if e.refs == 0]
+        idle = self.idle_keys()
         for k in idle:
             self.lru.remove(self, k)
             self._free(k)
