@@ -166,6 +166,26 @@ class CameraData:
         return (self.projection.astype(np.float64) @ self.view.astype(np.float64)).astype(np.float32)
 
 
+#: ``FogParams.mode`` values (``u_fog_mode`` in ``shaders/include/fog.glsl``); 0 is no fog.
+FOG_MODES = {"linear": 1, "exp": 2, "exp2": 3, "power": 4}
+
+
+@dataclass(frozen=True)
+class FogParams:
+    """Distance fog of CONTRACT.md ("Fog"): the visibility ``f`` of a point at distance ``d``
+    from the eye for ``mode`` (linear, exp, exp2, power), blended ``f * C + (1 - f) * color``."""
+
+    mode: str
+    color: Vec3
+    start: float = 0.0
+    end: float = 100.0
+    density: float = 0.05
+    mul: float = 0.05
+    power: float = 1.0
+    min: float = 0.2
+    max: float = 1.0
+
+
 @dataclass(frozen=True, eq=False)
 class PassData:
     """What a pass's programs share, uploaded once per pass (``gpu/passdata.py`` packs it)."""
@@ -173,6 +193,7 @@ class PassData:
     camera: CameraData
     lights: LightSet = LightSet((0.0, 0.0, 0.0))
     time: float = 0.0
+    fog: FogParams | None = None
 
 
 @dataclass(frozen=True, eq=False)

@@ -18,6 +18,7 @@ out vec4 f_color;
 #if !defined(PER_VERTEX) && !defined(UNLIT)
 #include "include/lighting.glsl"
 #endif
+#include "include/fog.glsl"
 
 void main() {
 #ifdef HAS_TEXTURE
@@ -34,5 +35,5 @@ void main() {
     if (!gl_FrontFacing) N = -N;
     vec3 color = shade(v_world, N, u_mat_ambient * v_color, u_mat_diffuse * v_color);
 #endif
-    f_color = vec4(color * tex, 1.0);
+    f_color = vec4(apply_fog(color * tex, v_world), 1.0);
 }

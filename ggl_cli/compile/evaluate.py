@@ -6,8 +6,8 @@ pydantic object once per parsed scene and is memoised on it, so compiling many f
 scene does not walk the models again.
 
 ``evaluate(parsed, t)`` returns an :class:`Instant`: the resolved, time-independent
-description of the scene at one instant (camera, lights, materials, ground and the object
-table's values). It is the one place where time enters compiling: today no value depends
+description of the scene at one instant (camera, lights, materials, ground, skybox, fog and
+the object table's values). It is the one place where time enters compiling: today no value depends
 on ``t``; animation tracks and camera rigs only have to supply values here. Nothing reads a
 clock, so any frame can be compiled alone.
 """
@@ -56,6 +56,8 @@ class Instant:
     materials: Mapping[str, m.Material]
     ground: m.Ground | None
     objects: ObjectTable
+    skybox: m.Skybox | None = None
+    fog: m.Fog | None = None
 
 
 def _flatten(objects) -> tuple[list[str], list[int], list]:
@@ -121,5 +123,6 @@ def evaluate(parsed: ParsedScene, t: float, frame: int = 0) -> Instant:
     scene = parsed.scene
     table = collect(parsed)
     return Instant(time=t, frame=frame, output=scene.output, camera=scene.camera, lights=tuple(scene.lights),
-                   materials=scene.materials, ground=scene.ground, objects=table)
+                   materials=scene.materials, ground=scene.ground, objects=table,
+                   skybox=scene.skybox, fog=scene.fog)
 

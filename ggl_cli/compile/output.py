@@ -17,6 +17,7 @@ from ..renderlist import (
     TextureBinding,
     fullscreen_item,
 )
+from . import fog
 from .builder import FrameBuilder
 from .lights import light_set
 
@@ -40,8 +41,9 @@ def build(b: FrameBuilder, items: list[DrawItem], culled: tuple) -> RenderList:
                Target(OUTPUT, TargetDesc(out.width, out.height, color="rgba8", depth=None))]
     all_items = tuple(items) + tuple(b.items)
     main = Pass(name="main", target=MAIN, items=all_items,
-                data=PassData(camera=b.camera, lights=light_set(inst.lights), time=inst.time),
-                clear_color=tuple(out.background), clear_depth=1.0)
+                data=PassData(camera=b.camera, lights=light_set(inst.lights), time=inst.time,
+                              fog=fog.fog_params(inst.fog)),
+                clear_color=fog.background(inst), clear_depth=1.0)
     encode = Pass(name="output", target=OUTPUT, reads=(MAIN,),
                   items=(fullscreen_item("output", encode_program(out.samples, out.color_space),
                                          textures=(TextureBinding(0, "u_source", TargetRef(MAIN)),)),))

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..renderlist import MAX_LIGHTS, PassData
+from ..renderlist import FOG_MODES, MAX_LIGHTS, PassData
 
 BLOCK = "PassData"
 BINDING = 0
@@ -33,6 +33,10 @@ MEMBERS: tuple[tuple[str, str, int], ...] = (
     ("u_light_ambient", "vec3", MAX_LIGHTS),
     ("u_light_attenuation", "vec3", MAX_LIGHTS),
     ("u_light_cone", "vec3", MAX_LIGHTS),
+    ("u_fog_color", "vec3", 0),
+    ("u_fog_mode", "int", 0),                  # 0: no fog (FOG_MODES)
+    ("u_fog_a", "vec4", 0),                    # start, end, density, mul
+    ("u_fog_b", "vec4", 0),                    # power, min, max, unused
 )
 
 _SIZE = {"float": 4, "int": 4, "vec3": 12, "vec4": 16, "mat4": 64}
@@ -74,6 +78,7 @@ def _values(data: PassData) -> dict[str, np.ndarray]:
             a[:n] = rows
         return a
 
+    fog = data.fog
     types = np.zeros(MAX_LIGHTS, np.int32)
     types[:n] = [_LIGHT_KIND[lt.kind] for lt in lights]
     return {
@@ -91,6 +96,10 @@ def _values(data: PassData) -> dict[str, np.ndarray]:
         "u_light_ambient": arr([lt.ambient for lt in lights]),
         "u_light_attenuation": arr([lt.attenuation for lt in lights]),
         "u_light_cone": arr([(lt.cos_outer, lt.cos_inner, lt.exponent) for lt in lights]),
+        "u_fog_color": np.asarray(fog.color if fog else (0.0, 0.0, 0.0), np.float32),
+        "u_fog_mode": np.int32(FOG_MODES[fog.mode] if fog else 0),
+        "u_fog_a": np.asarray((fog.start, fog.end, fog.density, fog.mul) if fog else (0.0,) * 4, np.float32),
+        "u_fog_b": np.asarray((fog.power, fog.min, fog.max, 0.0) if fog else (0.0,) * 4, np.float32),
     }
 
 

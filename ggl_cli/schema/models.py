@@ -131,6 +131,20 @@ class _LightBase(Strict):
     intensity: NonNeg = 1.0
 
 
+class ShadowSettings(Strict):
+    """A light's shadow map (CONTRACT.md, "Shadows")."""
+
+    resolution: int | None = Field(None, ge=16, le=8192, description=(
+        "edge of the shadow map in texels (a point light's: of each cube face); "
+        "default 2048, point lights 1024"))
+    bias: NonNeg = Field(1.0, description=(
+        "scale of the automatic slope-scaled and normal-offset bias; 0 turns it off"))
+    softness: NonNeg = Field(1.0, description="filter radius in shadow-map texels (0: hard edges)")
+
+
+Shadow = bool | ShadowSettings
+
+
 class AmbientLight(_LightBase):
     type: Literal["ambient"]
 
@@ -139,12 +153,14 @@ class DirectionalLight(_LightBase):
     type: Literal["directional"]
     direction: Direction = (0.0, -1.0, 0.0)
     ambient: Color = (0.0, 0.0, 0.0)
+    shadow: Shadow = False
 
 
 class PointLight(_LightBase):
     type: Literal["point"]
     position: Vec3
     ambient: Color = (0.0, 0.0, 0.0)
+    shadow: Shadow = False
     attenuation: Attenuation = Attenuation()
 
 
@@ -153,6 +169,7 @@ class SpotLight(_LightBase):
     position: Vec3
     direction: Direction = (0.0, -1.0, 0.0)
     ambient: Color = (0.0, 0.0, 0.0)
+    shadow: Shadow = False
     attenuation: Attenuation = Attenuation()
     inner_cone: float = Field(30.0, ge=0, lt=180, allow_inf_nan=False)
     outer_cone: float = Field(45.0, gt=0, lt=180, allow_inf_nan=False)
@@ -177,6 +194,10 @@ class Material(Strict):
     shininess: float = Field(32.0, ge=0, le=10000, allow_inf_nan=False)
     texture: str | None = None
     emissive: Color = (0.0, 0.0, 0.0)
+    opacity: float = Field(1.0, ge=0, le=1, allow_inf_nan=False, description=(
+        "0..1; below 1 (or a texture with alpha below 1) makes the material transparent"))
+    alpha_cutoff: float | None = Field(None, ge=0, le=1, allow_inf_nan=False, description=(
+        "discard fragments whose alpha is below this and draw the rest as opaque"))
 
     @property
     def ambient_color(self) -> tuple[float, float, float]:
@@ -203,6 +224,8 @@ class SceneObject(Strict):
     rotation: Vec3 = (0.0, 0.0, 0.0)
     scale: Annotated[PosFloat | tuple[PosFloat, PosFloat, PosFloat],
                      UnionHint("a positive number or a list [x, y, z] of positive numbers")] = 1.0
+    cast_shadows: bool = True
+    receive_shadows: bool = True
     children: list[SceneObject] = []
 
     @field_validator("mesh")
@@ -213,16 +236,84 @@ class SceneObject(Strict):
         return v
 
 
+#: Skybox face names: the canonical six and their aliases (CONTRACT.md, "Skybox").
+SKYBOX_FACES = ("px", "nx", "py", "ny", "pz", "nz")
+SKYBOX_ALIASES = {"right": "px", "left": "nx", "top": "py", "bottom": "ny", "back": "pz", "front": "nz"}
+SKYBOX_FORMS = ("faces", "cross", "strip", "equirect")
+
+
 class Skybox(Strict):
-    faces: dict[str, str] | None = None
+    faces: dict[str, str] | None = Field(None, description=(
+        "six images: px nx py ny pz nz, or right left top bottom back front"))
+    cross: str | None = Field(None, description="one 4:3 horizontal or 3:4 vertical cross image")
+    strip: str | None = Field(None, description="one 6:1 or 1:6 image, tiles in the order px, nx, py, ny, pz, nz")
+    equirect: str | None = Field(None, description="one 2:1 latitude-longitude image")
+    rotation: Finite = Field(0.0, description="degrees about +Y, right-handed")
+
+    @field_validator("faces")
+    @classmethod
+    def _faces(cls, v: dict[str, str] | None) -> dict[str, str] | None:
+        if v is None:
+            return v
+        seen: dict[str, str] = {}
+        for key, path in v.items():
+            face = SKYBOX_ALIASES.get(key, key)
+            if face not in SKYBOX_FACES:
+                names = ", ".join(SKYBOX_FACES + tuple(SKYBOX_ALIASES))
+                raise ValueError(f"unknown skybox face '{key}': use {names}")
+            if face in seen:
+                raise ValueError(f"skybox face {face} given twice ('{seen[face]}' and '{key}')")
+            if not isinstance(path, str) or not path.strip():
+                raise ValueError(f"skybox face '{key}' needs an image path")
+            seen[face] = key
+        missing = [f for f in SKYBOX_FACES if f not in seen]
+        if missing:
+            raise ValueError("a six-face skybox needs all six faces; missing " + ", ".join(missing))
+        return {SKYBOX_ALIASES.get(k, k): p for k, p in v.items()}
+
+    @model_validator(mode="after")
+    def _one_form(self) -> Skybox:
+        given = [f for f in SKYBOX_FORMS if getattr(self, f) is not None]
+        if len(given) != 1:
+            raise ValueError("a skybox needs exactly one of faces, cross, strip or equirect"
+                             + (f" (got {', '.join(given)})" if given else ""))
+        return self
+
+    @property
+    def form(self) -> str:
+        return next(f for f in SKYBOX_FORMS if getattr(self, f) is not None)
+
+
+Unit = Annotated[float, Field(ge=0, le=1, allow_inf_nan=False)]
 
 
 class Fog(Strict):
+    mode: Literal["linear", "exp", "exp2", "power"] = "linear"
     color: Color = (0.7, 0.7, 0.7)
-    mode: Literal["linear", "exp", "exp2"] = "linear"
-    start: Finite = 10.0
-    end: Finite = 50.0
-    density: NonNeg = 0.05
+    start: Finite = Field(0.0, description="linear: distance where fog begins")
+    end: Finite = Field(100.0, description="linear: distance of full fog; greater than start")
+    density: NonNeg = Field(0.05, description="exp, exp2")
+    mul: NonNeg = Field(0.05, description="power: distance scale")
+    power: PosFloat = Field(1.0, description="power: exponent (the amount is (d * mul)^(2 * power))")
+    min: Unit = Field(0.2, description="power: the fog amount is at least this ...")
+    max: Unit = Field(1.0, description="power: ... and at most this")
+    sky: bool = Field(False, description="fog the skybox and background as if at distance `far`")
+
+    @field_validator("end")
+    @classmethod
+    def _end(cls, v: float, info) -> float:
+        start = info.data.get("start")
+        if start is not None and v <= start:
+            raise ValueError(f"end ({v}) must be greater than start ({start})")
+        return v
+
+    @field_validator("max")
+    @classmethod
+    def _max(cls, v: float, info) -> float:
+        lo = info.data.get("min")
+        if lo is not None and v < lo:
+            raise ValueError(f"max ({v}) must not be smaller than min ({lo})")
+        return v
 
 
 class Particles(Strict):
@@ -269,4 +360,4 @@ class Scene(Strict):
     model_config = ConfigDict(extra="forbid", frozen=True, title="ggl scene")
 
 
-NOT_SUPPORTED_YET = ("skybox", "fog", "particles", "animation")
+NOT_SUPPORTED_YET = ("particles", "animation")

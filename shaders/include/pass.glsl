@@ -15,4 +15,8 @@ layout(std140) uniform PassData {
     vec3 u_light_ambient[MAX_LIGHTS];
     vec3 u_light_attenuation[MAX_LIGHTS];       // constant, linear, quadratic
     vec3 u_light_cone[MAX_LIGHTS];              // cos(outer/2), cos(inner/2), exponent
+    vec3 u_fog_color;
+    int u_fog_mode;                             // 0 none, 1 linear, 2 exp, 3 exp2, 4 power
+    vec4 u_fog_a;                               // start, end, density, mul
+    vec4 u_fog_b;                               // power, min, max, unused
 };
