@@ -58,6 +58,133 @@ def marble(size: int = 256) -> np.ndarray:
     return (np.clip(img, 0, 1) * 255 + 0.5).astype(np.uint8)
 
 
+def leaf(size: int = 128) -> np.ndarray:
+    """RGBA cut-out (alpha 0 or 255 only, for ``alpha_cutoff``): a green leaf with veins and a stem."""
+    y, x = (np.mgrid[0:size, 0:size] + 0.5) / size
+    u, v = x - 0.5, 1.0 - y                        # v: 0 at the bottom (stem), 1 at the tip
+    half = 0.42 * np.sin(np.pi * np.clip((v - 0.12) / 0.84, 0, 1)) ** 0.8   # half-width along the leaf
+    inside = np.abs(u) < half
+    stem = (np.abs(u) < 0.018) & (v < 0.16) & (v > 0.0)
+    vein = (np.abs(u) < 0.012) | (np.abs(np.mod(v - 1.6 * np.abs(u), 0.14) - 0.07) < 0.008)
+    shade = 0.75 + 0.25 * (1 - np.abs(u) / np.maximum(half, 1e-3))
+    rgb = np.stack([0.20 * shade, 0.55 * shade, 0.12 * shade], -1)
+    rgb[vein & inside] = (0.55, 0.75, 0.25)
+    rgb[stem] = (0.35, 0.25, 0.1)
+    alpha = (inside | stem).astype(np.float64)
+    return (np.clip(np.concatenate([rgb, alpha[..., None]], -1), 0, 1) * 255 + 0.5).astype(np.uint8)
+
+
+def soft_spots(size: int = 128) -> np.ndarray:
+    """RGBA with soft alpha (about 0.06 .. 0.95): coloured round spots fading out, for blending."""
+    y, x = (np.mgrid[0:size, 0:size] + 0.5) / size
+    spots = ((0.3, 0.3, (1.0, 0.35, 0.2)), (0.72, 0.35, (0.2, 0.6, 1.0)), (0.5, 0.75, (1.0, 0.85, 0.2)))
+    rgb = np.full((size, size, 3), 0.9)
+    alpha = np.full((size, size), 0.06)
+    for cx, cy, col in spots:
+        w = np.exp(-((x - cx) ** 2 + (y - cy) ** 2) / (2 * 0.11 ** 2))
+        rgb = rgb * (1 - w[..., None]) + np.array(col) * w[..., None]
+        alpha = np.maximum(alpha, 0.95 * w)
+    return (np.clip(np.concatenate([rgb, alpha[..., None]], -1), 0, 1) * 255 + 0.5).astype(np.uint8)
+
+
+# -- skyboxes (assets/textures/skybox): faces px nx py ny pz nz as CONTRACT.md "Skybox" orients them
+SKY_FACES = ("px", "nx", "py", "ny", "pz", "nz")
+#: (forward, up) of each face's view; the face's right is forward x up
+SKY_VIEWS = {"px": ((1, 0, 0), (0, 1, 0)), "nx": ((-1, 0, 0), (0, 1, 0)), "py": ((0, 1, 0), (0, 0, 1)),
+             "ny": ((0, -1, 0), (0, 0, -1)), "pz": ((0, 0, 1), (0, 1, 0)), "nz": ((0, 0, -1), (0, 1, 0))}
+SUN = np.array([-0.45, 0.32, -1.0]) / np.linalg.norm([-0.45, 0.32, -1.0])   # ahead, left, low
+
+
+def face_directions(face: str, size: int, supersample: int = 1) -> np.ndarray:
+    """Unit directions through the pixel (sub)centres of a face, (size*ss, size*ss, 3), row 0 on top."""
+    fwd, up = (np.array(v, float) for v in SKY_VIEWS[face])
+    right = np.cross(fwd, up)
+    n = size * supersample
+    y, x = (np.mgrid[0:n, 0:n] + 0.5) / n * 2 - 1
+    d = fwd + x[..., None] * right - y[..., None] * up
+    return d / np.linalg.norm(d, axis=-1, keepdims=True)
+
+
+def sky_color(d: np.ndarray) -> np.ndarray:
+    """The procedural sky (sRGB 0..1): zenith-to-horizon gradient, a bright haze line on the
+    horizon, a sun disc with a glow, a darker ground below the horizon."""
+    h = d[..., 1]
+    up = np.clip(h, 0, 1)[..., None]
+    sky = (np.array([0.93, 0.90, 0.82]) * (1 - up ** 0.45) + np.array([0.22, 0.42, 0.78]) * up ** 0.45)
+    down = np.clip(-h, 0, 1)[..., None]
+    ground = np.array([0.42, 0.38, 0.30]) * (1 - down ** 0.5) + np.array([0.16, 0.14, 0.11]) * down ** 0.5
+    col = np.where((h >= 0)[..., None], sky, ground)
+    haze = np.exp(-(h / 0.012) ** 2)[..., None]                # a thin bright line on the horizon
+    col = col * (1 - 0.6 * haze) + np.array([1.0, 0.96, 0.88]) * 0.6 * haze
+    cos_sun = d @ SUN
+    angle = np.degrees(np.arccos(np.clip(cos_sun, -1, 1)))
+    glow = (np.exp(-angle / 9.0) * 0.45)[..., None] * (h > -0.01)[..., None]
+    col = col * (1 - glow) + np.array([1.0, 0.9, 0.7]) * glow
+    disc = (angle < 2.6)[..., None]
+    return np.where(disc, np.array([1.0, 0.98, 0.9]), np.clip(col, 0, 1))
+
+
+def sky_faces(size: int = 256, supersample: int = 3) -> dict[str, np.ndarray]:
+    """The procedural sky's six faces, box-filtered from ``supersample`` squared samples per pixel."""
+    out = {}
+    for face in SKY_FACES:
+        c = sky_color(face_directions(face, size, supersample))
+        c = c.reshape(size, supersample, size, supersample, 3).mean(axis=(1, 3))
+        out[face] = (np.clip(c, 0, 1) * 255 + 0.5).astype(np.uint8)
+    return out
+
+
+#: The labelled test cube: background colour and label of each face.
+LABELS = {"px": ((200, 60, 50), "+X", "right"), "nx": ((60, 160, 70), "-X", "left"),
+          "py": ((70, 110, 210), "+Y", "top"), "ny": ((150, 120, 60), "-Y", "bottom"),
+          "pz": ((150, 70, 170), "+Z", "back"), "nz": ((40, 150, 170), "-Z", "front")}
+
+
+def label_face(face: str, size: int = 256) -> np.ndarray:
+    """One face of the labelled cube: its colour, its axis and name in large letters (Pillow's
+    built-in bitmap font, scaled up with nearest-neighbour: the same pixels everywhere), an
+    arrow pointing up and a white square in the top-left corner."""
+    from PIL import ImageDraw, ImageFont
+    color, axis, name = LABELS[face]
+    small = size // 4
+    img = Image.new("RGB", (small, small), color)
+    draw = ImageDraw.Draw(img)
+    font = ImageFont.load_default_imagefont() if hasattr(ImageFont, "load_default_imagefont") else None
+    for text, y, scale in ((axis, small * 0.30, 2), (name, small * 0.66, 1)):
+        box = draw.textbbox((0, 0), text, font=font)
+        w, h = box[2] - box[0], box[3] - box[1]
+        layer = Image.new("L", (w + 2, h + 2), 0)
+        ImageDraw.Draw(layer).text((1 - box[0], 1 - box[1]), text, fill=255, font=font)
+        layer = layer.resize(((w + 2) * scale, (h + 2) * scale), Image.NEAREST)
+        img.paste((255, 255, 255), (int((small - layer.width) / 2), int(y - layer.height / 2)), layer)
+    c = small // 2
+    draw.polygon([(c, 2), (c - 4, 7), (c + 4, 7)], fill=(255, 255, 255))      # up
+    draw.rectangle([0, 0, 5, 5], fill=(255, 255, 255))                         # the top-left corner
+    draw.rectangle([0, 0, small - 1, small - 1], outline=(20, 20, 20))
+    return np.asarray(img.resize((size, size), Image.NEAREST), np.uint8)
+
+
+def label_faces(size: int = 256) -> dict[str, np.ndarray]:
+    return {face: label_face(face, size) for face in SKY_FACES}
+
+
+def horizontal_cross(faces: dict[str, np.ndarray]) -> np.ndarray:
+    """4 x 3 tiles: row 1 left front right back, top above front, bottom below it; black elsewhere."""
+    s = faces["px"].shape[0]
+    img = np.zeros((3 * s, 4 * s, 3), np.uint8)
+    for face, (col, row) in {"nx": (0, 1), "nz": (1, 1), "px": (2, 1), "pz": (3, 1),
+                             "py": (1, 0), "ny": (1, 2)}.items():
+        img[row * s:(row + 1) * s, col * s:(col + 1) * s] = faces[face]
+    return img
+
+
+def write_skybox(folder: Path, name: str, faces: dict[str, np.ndarray]) -> None:
+    (folder / name).mkdir(parents=True, exist_ok=True)
+    for face, img in faces.items():
+        Image.fromarray(img).save(folder / name / f"{face}.png", optimize=False, compress_level=9)
+    Image.fromarray(horizontal_cross(faces)).save(folder / f"{name}_cross.png", optimize=False, compress_level=9)
+
+
 def torus_knot_obj(p: int = 2, q: int = 3, segments: int = 240, sides: int = 16,
                    radius: float = 0.12) -> str:
     """A (p, q) torus knot tube as OBJ text with v/vt/vn, unit-ish size, centred on the origin."""
@@ -99,9 +226,11 @@ def main() -> None:
     meshes = ROOT / "meshes"
     meshes.mkdir(exist_ok=True)
     for name, img in (("checker", checker()), ("uv_grid", uv_grid()), ("bricks", bricks()),
-                      ("marble", marble())):
+                      ("marble", marble()), ("leaf", leaf()), ("soft_spots", soft_spots())):
         Image.fromarray(img).save(tex / f"{name}.png", optimize=False, compress_level=9)
     (meshes / "torus_knot.obj").write_text(torus_knot_obj(), encoding="utf-8")
+    write_skybox(tex / "skybox", "sky", sky_faces())
+    write_skybox(tex / "skybox", "labels", label_faces())
     print("wrote", ", ".join(sorted(str(p.relative_to(ROOT)) for p in ROOT.rglob("*.*") if p.suffix != ".py")))
 
 

@@ -26,6 +26,8 @@ UniformValue = float | int | tuple[float, ...] | bytes
 
 #: Non-ambient lights in one pass's uniform block (the block's array length in shaders).
 MAX_LIGHTS = 32
+#: Lights with a shadow map in one pass (``shadow:`` on more lights is a scene error).
+MAX_SHADOWS = 4
 
 
 @dataclass(frozen=True)
@@ -83,6 +85,25 @@ class TextureRef:
 
 
 @dataclass(frozen=True)
+class SkyboxRef:
+    """A skybox's images sampled as one texture (``gpu/skybox_textures.py``): a cube map for
+    ``form`` faces, cross and strip, a 2D latitude-longitude map for ``equirect``. ``keys``
+    are the image keys (faces: px nx py ny pz nz; else the one image)."""
+
+    form: str
+    keys: tuple[str, ...]
+
+
+def image_keys(source) -> tuple[str, ...]:
+    """The image keys a texture source reads (none for a render target)."""
+    if isinstance(source, TextureRef):
+        return (source.key,)
+    if isinstance(source, SkyboxRef):
+        return source.keys
+    return ()
+
+
+@dataclass(frozen=True)
 class TargetRef:
     """An attachment of a render target of this frame, sampled as a texture."""
 
@@ -96,7 +117,7 @@ class TextureBinding:
 
     slot: int
     uniform: str
-    source: TextureRef | TargetRef
+    source: TextureRef | TargetRef | SkyboxRef
 
 
 #: Per-vertex attributes of a mesh's vertex buffer, in buffer order (``gpu.resources`` interleaves them).
@@ -122,7 +143,14 @@ PROCEDURAL_LAYOUT = VertexLayout(vertex=(), instance=())
 
 @dataclass(frozen=True)
 class MaterialParams:
-    """A resolved material; ``compile/materials.py`` turns it into a draw's uniforms and textures."""
+    """A resolved material; ``compile/materials.py`` turns it into a draw's uniforms and textures.
+
+    Alpha (CONTRACT.md "Transparency") is ``opacity`` times the ``texture``'s alpha times the
+    ``alpha_texture`` (MTL ``map_d``) value. ``blend`` says how the material draws: ``opaque``
+    (alpha 1 everywhere: alpha is not computed at all), ``cutoff`` (``alpha_cutoff`` set and
+    alpha below 1 somewhere: fragments below it are discarded, the rest drawn opaque) or
+    ``transparent`` (blended after the opaque surfaces, sorted far to near).
+    """
 
     ambient: Vec3
     diffuse: Vec3
@@ -132,6 +160,15 @@ class MaterialParams:
     texture: TextureRef | None = None
     uv_scale: tuple[float, float] = (1.0, 1.0)
     uv_offset: tuple[float, float] = (0.0, 0.0)
+    opacity: float = 1.0
+    alpha_cutoff: float | None = None
+    alpha_texture: TextureRef | None = None       # MTL map_d, linear (not sRGB-decoded)
+    alpha_channel: Literal["a", "luma"] = "a"     # what of alpha_texture is read
+    blend: Literal["opaque", "cutoff", "transparent"] = "opaque"
+
+    @property
+    def transparent(self) -> bool:
+        return self.blend == "transparent"
 
 
 @dataclass(frozen=True)
@@ -186,6 +223,32 @@ class FogParams:
     max: float = 1.0
 
 
+#: ``ShadowMap.kind`` values (``u_shadow_info.x`` in ``shaders/include/shadow.glsl``).
+SHADOW_KINDS = {"directional": 1, "point": 2, "spot": 3}
+
+
+@dataclass(frozen=True, eq=False)
+class ShadowMap:
+    """One light's shadow map as the passes that receive it read it (``shaders/include/shadow.glsl``).
+
+    ``matrices`` map world positions to the map's texture coordinates (x, y in 0..1 of the
+    whole ``target``, z the depth compared): one for a directional or spot light, six for a
+    point light (faces +X -X +Y -Y +Z -Z, tiles of a 3 x 2 atlas). ``texel`` is the world
+    size of one texel: for a directional light everywhere, for spot and point lights per
+    unit of distance along the light's (face's) axis. ``bias`` scales the normal-offset and
+    slope-scaled bias, ``softness`` is the filter radius in texels.
+    """
+
+    light: int                        # index into the pass's LightSet.lights
+    kind: str                         # directional | point | spot
+    target: str                       # the depth target (sampled_depth) holding the map
+    matrices: np.ndarray              # (1 or 6, 4, 4) float32, column vectors
+    texel: float
+    bias: float = 1.0
+    softness: float = 1.0
+    size: tuple[int, int] = (2048, 2048)   # the target's texels (width, height)
+
+
 @dataclass(frozen=True, eq=False)
 class PassData:
     """What a pass's programs share, uploaded once per pass (``gpu/passdata.py`` packs it)."""
@@ -194,6 +257,7 @@ class PassData:
     lights: LightSet = LightSet((0.0, 0.0, 0.0))
     time: float = 0.0
     fog: FogParams | None = None
+    shadows: tuple[ShadowMap, ...] = ()     # the shadow maps its surface programs sample
 
 
 @dataclass(frozen=True, eq=False)
@@ -246,7 +310,8 @@ class TargetDesc:
 
     ``color`` is the colour format (``rgba32f``, ``rgba16f``, ``rgba8``) or None for a
     depth-only target; ``depth`` is ``depth24``, ``depth32f`` or None; ``sampled_depth`` makes
-    the depth a texture later passes can read (shadow maps), else a renderbuffer. ``kind``
+    the depth a texture later passes can read (shadow maps: compare mode ``<=`` and linear
+    filtering, for ``sampler2DShadow``), else a renderbuffer. ``kind``
     ``cube`` has six faces (a pass picks one with ``Pass.face``).
     """
 

@@ -24,6 +24,9 @@ out vec3 v_color;          // vertex colour, or the lit colour with PER_VERTEX
 #if defined(PER_VERTEX) && !defined(UNLIT)
 #include "include/lighting.glsl"
 #endif
+#if defined(PER_VERTEX) && defined(RECEIVE_SHADOWS)
+out vec3 v_shadowed[RECEIVE_SHADOWS];   // per shadow map: its light's diffuse + specular (lit.frag shadows it)
+#endif
 
 void main() {
     vec4 world = in_model * vec4(in_position, 1.0);
@@ -37,6 +40,9 @@ void main() {
 #endif
 #if defined(PER_VERTEX) && !defined(UNLIT)
     v_color = shade(v_world, normalize(v_normal), u_mat_ambient * tint, u_mat_diffuse * tint);
+#ifdef RECEIVE_SHADOWS
+    for (int s = 0; s < RECEIVE_SHADOWS; ++s) v_shadowed[s] = g_shadowed[s];
+#endif
 #else
     v_color = tint;
 #endif

@@ -233,7 +233,7 @@ def test_pass_block_layout_matches_the_shader_declaration():
     text = (ROOT / "shaders" / "include" / "pass.glsl").read_text()
     body = re.search(r"uniform\s+PassData\s*\{(.*?)\};", text, re.S).group(1)
     members = [(name, typ, 1 if arr else 0)
-               for typ, name, arr in re.findall(r"^\s*(\w+)\s+(\w+)\s*(\[MAX_LIGHTS\])?\s*;", body, re.M)]
+               for typ, name, arr in re.findall(r"^\s*(\w+)\s+(\w+)\s*(\[[^\]]+\])?\s*;", body, re.M)]
     assert members == [(n, t, 1 if c else 0) for n, t, c in passdata.MEMBERS]
 
 

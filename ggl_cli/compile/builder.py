@@ -23,6 +23,7 @@ from ..renderlist import (
     Pass,
     ProgramKey,
     RenderState,
+    ShadowMap,
     Target,
     VertexLayout,
 )
@@ -58,19 +59,37 @@ class FrameBuilder:
     passes_before: list[Pass] = field(default_factory=list)       # passes run before the main pass
     targets: list[Target] = field(default_factory=list)
     meshes: set[str] = field(default_factory=set)                 # mesh keys used outside the rows
+    casts: list[np.ndarray] = field(default_factory=list)         # (k,) bool per add_rows: casts shadows
+    boxes: list[np.ndarray] = field(default_factory=list)         # (k, 2, 3) world AABBs (min, max)
+    shadows: list[ShadowMap] = field(default_factory=list)        # the shadow maps the main pass samples
+    main_reads: list[str] = field(default_factory=list)           # targets the main pass samples
 
     def add_kind(self, kinds: tuple[DrawKind, ...]) -> int:
         """Register the draw kinds of one kind of row; returns its id for :meth:`add_rows`."""
         self.kinds.append(kinds)
         return len(self.kinds) - 1
 
-    def add_rows(self, names, world: np.ndarray, spheres: np.ndarray, kind_ids: np.ndarray) -> None:
+    def add_rows(self, names, world: np.ndarray, spheres: np.ndarray, kind_ids: np.ndarray,
+                 casts: np.ndarray | None = None, boxes: np.ndarray | None = None) -> None:
         """Instances to cull and batch: names, (k, 4, 4) model matrices, (k, 4) world bounding
-        spheres (x, y, z, radius) and kind ids from :meth:`add_kind`."""
+        spheres (x, y, z, radius) and kind ids from :meth:`add_kind`; for shadows, whether
+        each casts (default all) and tighter world boxes (default: the spheres' boxes)."""
         self.names.extend(names)
         self.worlds.append(world)
         self.spheres.append(spheres)
         self.kind_ids.append(np.asarray(kind_ids, np.int64))
+        k = len(spheres)
+        self.casts.append(np.ones(k, bool) if casts is None else np.asarray(casts, bool))
+        if boxes is None:
+            sp = np.asarray(spheres, np.float64).reshape(-1, 4)
+            boxes = np.stack([sp[:, :3] - sp[:, 3:], sp[:, :3] + sp[:, 3:]], axis=1)
+        self.boxes.append(np.asarray(boxes, np.float64).reshape(k, 2, 3))
+
+    def shadow_rows(self) -> tuple[np.ndarray, np.ndarray]:
+        """All rows' cast flags (n,) and world boxes (n, 2, 3)."""
+        if not self.casts:
+            return np.zeros(0, bool), np.zeros((0, 2, 3))
+        return np.concatenate(self.casts), np.concatenate(self.boxes, axis=0)
 
     def rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """All rows added so far: model matrices, spheres, kind ids."""

@@ -31,7 +31,7 @@ class ObjectTable:
 
     names: tuple[str, ...]
     parents: np.ndarray              # (n,) int64, -1 for a root
-    kinds: tuple[tuple, ...]         # (mesh, material, shading) per object: what decides how it is drawn
+    kinds: tuple[tuple, ...]         # (mesh, material, shading, receive_shadows) per object: how it is drawn
     objects: tuple[m.SceneObject, ...]
     kind_keys: tuple[tuple, ...]     # the distinct kinds, in order of first use
     kind_objects: tuple[m.SceneObject, ...]   # an object of each distinct kind (the last one)
@@ -39,6 +39,7 @@ class ObjectTable:
     position: np.ndarray             # (n, 3) float64
     rotation: np.ndarray             # (n, 3) float64, Euler degrees (R = Rz Ry Rx)
     scale: np.ndarray                # (n, 3) float64
+    cast: np.ndarray                 # (n,) bool: cast_shadows
 
     def __len__(self) -> int:
         return len(self.names)
@@ -92,16 +93,17 @@ def _table(scene: m.Scene) -> ObjectTable:
         scl = np.repeat(np.fromiter(scales, np.float64, n)[:, None], 3, axis=1)
     except (TypeError, ValueError):        # some [x, y, z]
         scl = np.array([(v,) * 3 if isinstance(v, (int, float)) else v for v in scales], np.float64).reshape(n, 3)
-    kinds = tuple(map(operator.attrgetter("mesh", "material", "shading"), objs))
+    kinds = tuple(map(operator.attrgetter("mesh", "material", "shading", "receive_shadows"), objs))
+    cast = np.fromiter((o.cast_shadows for o in objs), bool, n)
     representative = dict(zip(kinds, objs))
     index = {k: i for i, k in enumerate(representative)}
     kind_index = np.fromiter(map(index.__getitem__, kinds), np.int64, n)
-    for a in (pos, rot, scl, kind_index):
+    for a in (pos, rot, scl, kind_index, cast):
         a.setflags(write=False)
     return ObjectTable(names=tuple(names), parents=np.asarray(parents, np.int64), kinds=kinds,
                        objects=tuple(objs), kind_keys=tuple(representative),
                        kind_objects=tuple(representative.values()), kind_index=kind_index,
-                       position=pos, rotation=rot, scale=scl)
+                       position=pos, rotation=rot, scale=scl, cast=cast)
 
 
 def collect(parsed: ParsedScene) -> ObjectTable:

@@ -13,7 +13,7 @@ from ..schema import models as m
 def fog_params(fog: m.Fog | None) -> FogParams | None:
     if fog is None:
         return None
-    return FogParams(mode=fog.mode, color=tuple(fog.color), start=fog.start, end=fog.end, density=fog.density,
+    return FogParams(mode=fog.mode, color=fog.color, start=fog.start, end=fog.end, density=fog.density,
                      mul=fog.mul, power=fog.power, min=fog.min, max=fog.max)
 
 
@@ -37,7 +37,7 @@ def fogged(fog: FogParams, color: Vec3, d: float) -> Vec3:
 def background(inst) -> Vec3:
     """The clear colour of the main pass: ``output.background``, fogged at ``camera.far`` with ``sky: true``."""
     bg = tuple(inst.output.background)
-    fog = inst.fog
-    if fog is None or not fog.sky:
+    params = fog_params(inst.fog)
+    if params is None or not inst.fog.sky:
         return bg
-    return fogged(fog_params(fog), bg, inst.camera.far)
+    return fogged(params, bg, inst.camera.far)

@@ -1,5 +1,6 @@
 """Producer: the ground, one flat plane at y = 0 (normal +Y) of edge ``size``, centred on the
-origin, double-sided, textured ``texture_repeat`` times per edge."""
+origin, double-sided, textured ``texture_repeat`` times per edge; it receives shadows and
+casts none."""
 
 from __future__ import annotations
 
@@ -11,6 +12,7 @@ from ..renderlist import MESH_LAYOUT, MeshRef, RenderState
 from . import transforms as tf
 from .builder import DrawKind, FrameBuilder
 from .materials import surface_program
+from .shadows import shadow_count
 
 PLANE = "builtin:plane"
 
@@ -21,7 +23,9 @@ def produce(b: FrameBuilder) -> None:
         return
     params = b.materials.scene(g.material, uv_scale=(g.texture_repeat, g.texture_repeat))
     b.library.mesh(PLANE)
-    kind = b.add_kind((DrawKind(MeshRef(PLANE, 0, 2), surface_program(g.shading, params.texture is not None, False),
-                                params, RenderState(cull="none"), MESH_LAYOUT),))
+    prog = surface_program(g.shading, params.texture is not None, False, params, shadow_count(b.instant.lights))
+    kind = b.add_kind((DrawKind(MeshRef(PLANE, 0, 2), prog, params, RenderState(cull="none"), MESH_LAYOUT),))
+    h = g.size / 2.0
     b.add_rows(["ground"], tf.scaling((g.size, 1.0, g.size))[None],
-               np.array([[0.0, 0.0, 0.0, g.size * math.sqrt(0.5)]]), np.array([kind]))
+               np.array([[0.0, 0.0, 0.0, g.size * math.sqrt(0.5)]]), np.array([kind]),
+               casts=np.zeros(1, bool), boxes=np.array([[[-h, 0.0, -h], [h, 0.0, h]]]))     # casts no shadow

@@ -1,11 +1,26 @@
 """Materials and surface programs: a scene material, an OBJ's MTL material or the default,
 resolved to :class:`MaterialParams` once per compile; the ``lit`` program key for a shading
-mode; and a material's per-draw uniforms and texture slots."""
+mode; and a material's per-draw uniforms and texture slots.
+
+Transparency (CONTRACT.md "Transparency"): alpha = ``opacity`` (scene ``opacity``, MTL ``d`` or
+``1 - Tr``) * the diffuse texture's alpha * the MTL ``map_d`` value. ``map_d`` is read as its
+alpha channel when its image has one, else as the Rec. 709 luma of its stored (not
+sRGB-decoded) values, which is the grey level of the usual greyscale mask. A material whose
+alpha is 1 everywhere (opacity 1, every texel's alpha 255) is opaque and its program is the
+one it always was; else ``alpha_cutoff`` makes it a cut-out (``ALPHA_CUTOFF``: discard below,
+opaque above) and without one it is ``TRANSPARENT`` (blended; ``batching.py`` orders it). Each
+image is scanned once per file version (its library key).
+"""
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from collections.abc import Mapping
+from dataclasses import replace
 from pathlib import Path
+from typing import Literal
+
+import numpy as np
 
 from ..assets.library import AssetLibrary
 from ..renderlist import MAX_LIGHTS, MaterialParams, ProgramKey, TextureBinding, TextureRef, UniformValue
@@ -13,10 +28,19 @@ from ..schema import models as m
 from ..schema.validate import ParsedScene
 
 DEFAULT_MATERIAL = m.Material()
+#: Texture units of a surface draw: the diffuse texture, the MTL map_d alpha texture.
+TEXTURE_SLOT, ALPHA_MAP_SLOT = 0, 1
+#: ``u_alpha_weights`` by ``MaterialParams.alpha_channel``: alpha = dot(texel, weights).
+ALPHA_WEIGHTS = {"a": (0.0, 0.0, 0.0, 1.0), "luma": (0.2126, 0.7152, 0.0722, 0.0)}
+AlphaChannel = Literal["a", "luma"]
+Blend = Literal["opaque", "cutoff", "transparent"]
 
 
-def surface_program(shading: str, textured: bool, vertex_colors: bool) -> ProgramKey:
-    """``shaders/lit.*`` with the defines of a shading mode."""
+def surface_program(shading: str, textured: bool, vertex_colors: bool,
+                    material: MaterialParams | None = None, shadows: int = 0) -> ProgramKey:
+    """``shaders/lit.*`` with the defines of a shading mode (and of ``material``'s alpha
+    handling: none for opaque materials, so their programs never change). ``shadows``: the
+    number of shadow maps the surface receives (``RECEIVE_SHADOWS``; unlit receives none)."""
     defines: dict[str, str] = {"MAX_LIGHTS": str(MAX_LIGHTS)}
     if shading == "unlit":
         defines["UNLIT"] = "1"
@@ -28,13 +52,27 @@ def surface_program(shading: str, textured: bool, vertex_colors: bool) -> Progra
         defines["HAS_TEXTURE"] = "1"
     if vertex_colors:
         defines["HAS_VERTEX_COLOR"] = "1"
+    if shadows and shading != "unlit":
+        defines["RECEIVE_SHADOWS"] = str(shadows)
+    if material is not None and material.blend != "opaque":
+        defines["TRANSPARENT" if material.transparent else "ALPHA_CUTOFF"] = "1"
+        if material.alpha_texture is not None:
+            defines["HAS_ALPHA_MAP"] = "1"
     return ProgramKey("lit", tuple(sorted(defines.items())))
 
 
 def surface_uniforms(mat: MaterialParams, program: ProgramKey) -> tuple[tuple[str, UniformValue], ...]:
     """The per-draw uniforms of ``shaders/lit.*`` (an unlit program has no specular terms)."""
-    base = (("u_mat_ambient", mat.ambient), ("u_mat_diffuse", mat.diffuse),
-            ("u_uv_scale", mat.uv_scale), ("u_uv_offset", mat.uv_offset))
+    base: tuple[tuple[str, UniformValue], ...] = (
+        ("u_mat_ambient", mat.ambient), ("u_mat_diffuse", mat.diffuse),
+        ("u_uv_scale", mat.uv_scale), ("u_uv_offset", mat.uv_offset))
+    defines = program.define_dict()
+    if "TRANSPARENT" in defines or "ALPHA_CUTOFF" in defines:
+        base += (("u_opacity", mat.opacity),)
+        if "ALPHA_CUTOFF" in defines:
+            base += (("u_alpha_cutoff", float(mat.alpha_cutoff or 0.0)),)
+        if "HAS_ALPHA_MAP" in defines:
+            base += (("u_alpha_weights", ALPHA_WEIGHTS[mat.alpha_channel]),)
     if ("UNLIT", "1") in program.defines:
         return base
     return base + (("u_mat_specular", mat.specular), ("u_mat_shininess", mat.shininess),
@@ -42,7 +80,58 @@ def surface_uniforms(mat: MaterialParams, program: ProgramKey) -> tuple[tuple[st
 
 
 def surface_textures(mat: MaterialParams) -> tuple[TextureBinding, ...]:
-    return (TextureBinding(0, "u_texture", mat.texture),) if mat.texture is not None else ()
+    out = []
+    if mat.texture is not None:
+        out.append(TextureBinding(TEXTURE_SLOT, "u_texture", mat.texture))
+    if mat.alpha_texture is not None and mat.blend != "opaque":
+        out.append(TextureBinding(ALPHA_MAP_SLOT, "u_alpha_map", mat.alpha_texture))
+    return tuple(out)
+
+
+#: (image key, channel) -> the lowest value of that channel in 0..255 (``has_alpha``: 1 or 0);
+#: a bounded LRU.
+_IMAGE_ALPHA: OrderedDict[tuple[str, str], float] = OrderedDict()
+_IMAGE_ALPHA_MAX = 4096
+
+
+def _lowest(library: AssetLibrary, key: str, channel: Literal["a", "luma", "has_alpha"]) -> float:
+    """The lowest alpha (``a``; 255 for an image without alpha) or luma of an image, or
+    whether it has an alpha channel; computed once per file version."""
+    hit = _IMAGE_ALPHA.get((key, channel))
+    if hit is not None:
+        _IMAGE_ALPHA.move_to_end((key, channel))
+        return hit
+    img = library.image(key)
+    if channel == "has_alpha":
+        low = 1.0 if img.has_alpha else 0.0
+    elif channel == "a":
+        low = float(img.pixels[..., 3].min()) if img.has_alpha else 255.0
+    else:
+        low = float((img.pixels[..., :3].astype(np.float32) @ np.array(ALPHA_WEIGHTS["luma"][:3], np.float32)).min())
+    _IMAGE_ALPHA[(key, channel)] = low
+    while len(_IMAGE_ALPHA) > _IMAGE_ALPHA_MAX:
+        _IMAGE_ALPHA.popitem(last=False)
+    return low
+
+
+def _with_alpha(params: MaterialParams, library: AssetLibrary, opacity: float, cutoff: float | None,
+                alpha_path: str | None) -> MaterialParams:
+    """``params`` with its alpha fields: opacity, cutoff, the map_d texture and the blend mode."""
+    below = opacity < 1.0
+    if params.texture is not None and _lowest(library, params.texture.key, "a") < 255.0:
+        below = True
+    alpha_tex: TextureRef | None = None
+    channel: AlphaChannel = "a"
+    if alpha_path is not None:
+        key = library.image_key(Path(alpha_path))
+        channel = "a" if _lowest(library, key, "has_alpha") else "luma"
+        # luma of a white texel is 255 * (sum of the weights), a hair under 255: below 254.5 is below 1
+        if _lowest(library, key, channel) < (255.0 if channel == "a" else 254.5):
+            below = True
+            alpha_tex = TextureRef(key=key, srgb=False, clamp=params.texture.clamp if params.texture else False)
+    blend: Blend = "opaque" if not below else ("cutoff" if cutoff is not None else "transparent")
+    return replace(params, opacity=float(opacity), alpha_cutoff=cutoff, alpha_texture=alpha_tex,
+                   alpha_channel=channel, blend=blend)
 
 
 def _params_from_scene(mat: m.Material, parsed: ParsedScene, library: AssetLibrary,
@@ -50,18 +139,20 @@ def _params_from_scene(mat: m.Material, parsed: ParsedScene, library: AssetLibra
     tex = None
     if mat.texture is not None:
         tex = TextureRef(key=library.image_key(parsed.resolve(mat.texture)))
-    return MaterialParams(ambient=mat.ambient_color, diffuse=mat.diffuse, specular=mat.specular,
-                          shininess=float(mat.shininess), emissive=mat.emissive, texture=tex, uv_scale=uv_scale)
+    params = MaterialParams(ambient=mat.ambient_color, diffuse=mat.diffuse, specular=mat.specular,
+                            shininess=float(mat.shininess), emissive=mat.emissive, texture=tex, uv_scale=uv_scale)
+    return _with_alpha(params, library, float(mat.opacity), mat.alpha_cutoff, None)
 
 
 def _params_from_mtl(mtl, library: AssetLibrary) -> MaterialParams:
     tex = None
     if mtl.texture:
         tex = TextureRef(key=library.image_key(Path(mtl.texture)), clamp=bool(mtl.texture_clamp))
-    return MaterialParams(ambient=tuple(mtl.ambient if mtl.ambient is not None else mtl.diffuse),
-                          diffuse=tuple(mtl.diffuse), specular=tuple(mtl.specular),
-                          shininess=float(mtl.shininess), emissive=tuple(mtl.emissive), texture=tex,
-                          uv_scale=tuple(mtl.texture_scale), uv_offset=tuple(mtl.texture_offset))
+    params = MaterialParams(ambient=tuple(mtl.ambient if mtl.ambient is not None else mtl.diffuse),
+                            diffuse=tuple(mtl.diffuse), specular=tuple(mtl.specular),
+                            shininess=float(mtl.shininess), emissive=tuple(mtl.emissive), texture=tex,
+                            uv_scale=tuple(mtl.texture_scale), uv_offset=tuple(mtl.texture_offset))
+    return _with_alpha(params, library, float(mtl.opacity), None, mtl.alpha_texture)
 
 
 class Materials:

@@ -11,11 +11,13 @@ from ..schema import models as m
 from . import transforms as tf
 from .builder import DrawKind, FrameBuilder
 from .materials import Materials, surface_program
+from .shadows import shadow_count
 
 OPEN_MESHES = ("plane", "quad")     # single-sided geometry: draw both faces
 
 
-def _draw_kinds(obj: m.SceneObject, mesh_key: str, data, materials: Materials) -> tuple[DrawKind, ...]:
+def _draw_kinds(obj: m.SceneObject, mesh_key: str, data, materials: Materials,
+                shadows: int = 0) -> tuple[DrawKind, ...]:
     closed = obj.mesh not in OPEN_MESHES and obj.mesh in m.BUILTIN_MESHES
     state = RenderState(cull="back" if closed else "none")
     layout = MESH_LAYOUT_COLORS if data.colors is not None else MESH_LAYOUT
@@ -27,7 +29,8 @@ def _draw_kinds(obj: m.SceneObject, mesh_key: str, data, materials: Materials) -
             params = materials.mtl(mesh_key, data.materials[g.material])
         else:
             params = materials.scene(None)
-        prog = surface_program(obj.shading, params.texture is not None, data.colors is not None)
+        prog = surface_program(obj.shading, params.texture is not None, data.colors is not None, params,
+                               shadows if obj.receive_shadows else 0)
         out.append(DrawKind(MeshRef(mesh_key, g.start, g.count), prog, params, state, layout))
     return tuple(out)
 
@@ -37,16 +40,17 @@ def produce(b: FrameBuilder) -> None:
     if not len(table):
         return
     world = tf.world_matrices(table.position, table.rotation, table.scale, table.parents)
+    shadows = shadow_count(b.instant.lights)
     ids = np.empty(len(table.kind_keys), np.int64)
     kind_spheres = np.empty((len(table.kind_keys), 4))
     for i, obj in enumerate(table.kind_objects):
         key = b.library.mesh_key(obj.mesh, b.parsed.base_dir)
         data = b.library.mesh(key)
         centre, radius = data.bounding_sphere()
-        ids[i] = b.add_kind(_draw_kinds(obj, key, data, b.materials))
+        ids[i] = b.add_kind(_draw_kinds(obj, key, data, b.materials, shadows))
         kind_spheres[i] = (*centre, radius)
     local = kind_spheres[table.kind_index]
     c = np.einsum("nij,nj->ni", world[:, :3, :3], local[:, :3]) + world[:, :3, 3]
     scale = np.linalg.norm(world[:, :3, :3], axis=1).max(axis=1)
     spheres = np.concatenate([c, (local[:, 3] * scale)[:, None]], axis=1)
-    b.add_rows(table.names, world, spheres, ids[table.kind_index])
+    b.add_rows(table.names, world, spheres, ids[table.kind_index], casts=table.cast)

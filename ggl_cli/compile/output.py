@@ -16,8 +16,9 @@ from ..renderlist import (
     TargetRef,
     TextureBinding,
     fullscreen_item,
+    image_keys,
 )
-from . import fog
+from . import batching, fog
 from .builder import FrameBuilder
 from .lights import light_set
 
@@ -39,16 +40,18 @@ def build(b: FrameBuilder, items: list[DrawItem], culled: tuple) -> RenderList:
     out = inst.output
     targets = [Target(MAIN, TargetDesc(out.width, out.height, color="rgba32f", depth="depth24", samples=out.samples)),
                Target(OUTPUT, TargetDesc(out.width, out.height, color="rgba8", depth=None))]
-    all_items = tuple(items) + tuple(b.items)
+    opaque, transparent = batching.split(items)    # the producers' items (the sky) go between
+    all_items = (*opaque, *b.items, *transparent)
     main = Pass(name="main", target=MAIN, items=all_items,
                 data=PassData(camera=b.camera, lights=light_set(inst.lights), time=inst.time,
-                              fog=fog.fog_params(inst.fog)),
+                              fog=fog.fog_params(inst.fog), shadows=tuple(b.shadows)),
+                reads=tuple(b.main_reads),
                 clear_color=fog.background(inst), clear_depth=1.0)
     encode = Pass(name="output", target=OUTPUT, reads=(MAIN,),
                   items=(fullscreen_item("output", encode_program(out.samples, out.color_space),
                                          textures=(TextureBinding(0, "u_source", TargetRef(MAIN)),)),))
     meshes = {it.mesh.key for it in all_items if it.mesh is not None} | b.meshes
-    textures = {t.source.key for it in all_items for t in it.textures if not isinstance(t.source, TargetRef)}
+    textures = {k for it in all_items for t in it.textures for k in image_keys(t.source)}
     return RenderList(width=out.width, height=out.height, samples=out.samples, color_space=out.color_space,
                       passes=(*b.passes_before, main, encode), targets=(*b.targets, *targets), output=OUTPUT,
                       culled=culled, time=inst.time, frame=inst.frame,

@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..errors import OptionError, RenderFailure
-from ..renderlist import DrawItem, Pass, RenderList, TextureRef, graph_problems
+from ..renderlist import DrawItem, Pass, RenderList, SkyboxRef, TextureRef, graph_problems
 from . import passdata, shader_source
 from .context import create_context, gpu_info, output_limit_problems
 from .refcache import IdleLru, budget_bytes
@@ -272,6 +272,10 @@ class Executor:
             src = binding.source
             if isinstance(src, TextureRef):
                 texture = res.textures.acquire(src, lambda key=src.key: self.library.image(key))
+                held.append(("textures", src))
+            elif isinstance(src, SkyboxRef):
+                from ..assets.skybox import load as load_sky
+                texture = res.textures.acquire_skybox(src, lambda s=src: load_sky(self.library, s.form, s.keys))
                 held.append(("textures", src))
             else:
                 texture = targets[src.target].texture(src.attachment)

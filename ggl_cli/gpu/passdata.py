@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..renderlist import FOG_MODES, MAX_LIGHTS, PassData
+from ..renderlist import FOG_MODES, MAX_LIGHTS, MAX_SHADOWS, SHADOW_KINDS, PassData
 
 BLOCK = "PassData"
 BINDING = 0
@@ -37,6 +37,10 @@ MEMBERS: tuple[tuple[str, str, int], ...] = (
     ("u_fog_mode", "int", 0),                  # 0: no fog (FOG_MODES)
     ("u_fog_a", "vec4", 0),                    # start, end, density, mul
     ("u_fog_b", "vec4", 0),                    # power, min, max, unused
+    ("u_light_shadow", "int", MAX_LIGHTS),     # index into the u_shadow_* arrays, -1: no shadow
+    ("u_shadow_matrix", "mat4", 6 * MAX_SHADOWS),   # world -> map texture coordinates (6 per point light)
+    ("u_shadow_info", "vec4", MAX_SHADOWS),    # kind (SHADOW_KINDS), first matrix, light index, texel
+    ("u_shadow_filter", "vec4", MAX_SHADOWS),  # bias, softness (texels), 1 / map width, 1 / map height
 )
 
 _SIZE = {"float": 4, "int": 4, "vec3": 12, "vec4": 16, "mat4": 64}
@@ -100,13 +104,33 @@ def _values(data: PassData) -> dict[str, np.ndarray]:
         "u_fog_mode": np.int32(FOG_MODES[fog.mode] if fog else 0),
         "u_fog_a": np.asarray((fog.start, fog.end, fog.density, fog.mul) if fog else (0.0,) * 4, np.float32),
         "u_fog_b": np.asarray((fog.power, fog.min, fog.max, 0.0) if fog else (0.0,) * 4, np.float32),
+        **_shadow_values(data),
     }
+
+
+def _shadow_values(data: PassData) -> dict[str, np.ndarray]:
+    light_shadow = np.full(MAX_LIGHTS, -1, np.int32)
+    matrices = np.zeros((6 * MAX_SHADOWS, 4, 4), np.float32)
+    info = np.zeros((MAX_SHADOWS, 4), np.float32)
+    filt = np.zeros((MAX_SHADOWS, 4), np.float32)
+    first = 0
+    for j, sm in enumerate(data.shadows):
+        light_shadow[sm.light] = j
+        k = len(sm.matrices)
+        matrices[first: first + k] = np.asarray(sm.matrices, np.float32).transpose(0, 2, 1)
+        info[j] = (SHADOW_KINDS[sm.kind], first, sm.light, sm.texel)
+        filt[j] = (sm.bias, sm.softness, 1.0 / sm.size[0], 1.0 / sm.size[1])
+        first += k
+    return {"u_light_shadow": light_shadow, "u_shadow_matrix": matrices, "u_shadow_info": info,
+            "u_shadow_filter": filt}
 
 
 def pack(data: PassData) -> bytes:
     """The block's bytes for ``data`` (matrices column-major, arrays at a 16-byte stride)."""
     if len(data.lights.lights) > MAX_LIGHTS:
         raise ValueError(f"{len(data.lights.lights)} lights: the pass block holds at most {MAX_LIGHTS}")
+    if len(data.shadows) > MAX_SHADOWS:
+        raise ValueError(f"{len(data.shadows)} shadow maps: the pass block holds at most {MAX_SHADOWS}")
     buf = np.zeros(SIZE, np.uint8)
     values = _values(data)
     for mem in LAYOUT:

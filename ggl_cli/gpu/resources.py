@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..errors import RenderFailure
-from ..renderlist import ProgramKey, TextureRef
+from ..renderlist import ProgramKey, SkyboxRef, TextureRef
 from . import passdata, shader_source
 from .refcache import IdleLru, RefCache
 
@@ -51,6 +51,12 @@ def _mesh_family(key) -> tuple[str, str] | None:
 
 
 def _texture_family(ref) -> tuple[str, str] | None:
+    if isinstance(ref, SkyboxRef):          # its files together: editing any one is a new version
+        fams = [file_family(k) for k in ref.keys]
+        if any(f is None for f in fams):
+            return None
+        return (f"skybox:{ref.form}:" + "|".join(f[0] for f in fams if f),
+                "|".join(f[1] for f in fams if f))
     return file_family(ref.key) if isinstance(ref, TextureRef) else None
 
 
@@ -127,7 +133,10 @@ class MeshManager:
         self.cache.release(key)
 
 
-def _texture_bytes(ref, tex) -> int:          # ref: TextureRef
+def _texture_bytes(ref, tex) -> int:          # ref: TextureRef or SkyboxRef
+    if isinstance(ref, SkyboxRef):            # mipmapped; a cube has six faces
+        w, h = tex.size
+        return texture_bytes(w, h, True) * (1 if ref.form == "equirect" else 6)
     return texture_bytes(tex.width, tex.height, ref.mipmaps)
 
 
@@ -158,7 +167,16 @@ class TextureManager:
             return tex
         return self.cache.acquire(ref, create)
 
-    def release(self, ref: TextureRef) -> None:
+    def acquire_skybox(self, ref: SkyboxRef, data_fn):
+        """The texture of a skybox (``data_fn()``: its :class:`~ggl_cli.assets.skybox.SkyboxData`),
+        in the same cache as the image textures: one per set of files and versions, shared
+        by every scene that uses it."""
+        def create():
+            from .skybox_textures import create as create_sky
+            return create_sky(self.ctx, data_fn())
+        return self.cache.acquire(ref, create)
+
+    def release(self, ref: TextureRef | SkyboxRef) -> None:
         self.cache.release(ref)
 
 

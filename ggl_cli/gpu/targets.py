@@ -3,7 +3,9 @@ keeps them across frames.
 
 A 2D target is a framebuffer with a colour texture (multisampled with samples > 1; MSAA is
 resolved by whichever pass samples it, e.g. the output pass's shader, so no blit is needed)
-and a depth renderbuffer, or a depth texture when ``sampled_depth``. A cube target is a
+and a depth renderbuffer, or a depth texture when ``sampled_depth`` (compared ``<=`` with
+linear filtering: read through ``sampler2DShadow``; no colour: a depth-only target, the
+shadow maps). A cube target is a
 colour cube texture (moderngl cannot attach a cube face to a framebuffer): each face pass
 draws into one 2D face framebuffer of the same description, which is then copied into the
 face of the cube.
@@ -58,6 +60,10 @@ class GpuTarget:
             if desc.depth is not None:
                 depth = (ctx.depth_texture(size, samples=ms) if desc.sampled_depth
                          else ctx.depth_renderbuffer(size, samples=ms))
+                if desc.sampled_depth and not ms:     # shadow maps: sampler2DShadow, hardware 2x2 PCF
+                    depth.compare_func = "<="
+                    depth.filter = (ctx.LINEAR, ctx.LINEAR)
+                    depth.repeat_x = depth.repeat_y = False
             fbo = ctx.framebuffer(color_attachments=[a for a in (face or color,) if a is not None],
                                   depth_attachment=depth)
         except Exception:

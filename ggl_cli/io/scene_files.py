@@ -3,7 +3,7 @@ must exist), ``Renderer.render`` (``RenderResult.asset_files``, ``--stats``), th
 (which files to watch, also for a scene that failed to validate) and the disk cache's
 dependency tracking (through each mesh's ``dependencies``).
 
-:func:`declared_files` lists what the scene text names (meshes, material textures) with
+:func:`declared_files` lists what the scene text names (meshes, material textures, skybox images) with
 where it is named; it reads a validated scene or the raw YAML data alike, so a scene that
 failed validation still has its files watched. :func:`scene_files` adds what the loaded
 assets read in turn: each OBJ's MTL files and their textures.
@@ -25,7 +25,7 @@ Loc = tuple
 @dataclass(frozen=True)
 class SceneFile:
     path: Path          # resolved against the scene's folder (not made absolute)
-    kind: str           # "mesh" | "texture"
+    kind: str           # "mesh" | "texture" | "skybox"
     loc: Loc            # where the scene names it, e.g. ("objects", 2, "mesh")
     written: str        # the value as the scene writes it
 
@@ -50,6 +50,24 @@ def _objects(objs: Any, loc: Loc) -> Iterator[tuple[Any, Loc]]:
         yield from _objects(_get(obj, "children"), here + ("children",))
 
 
+def _skybox_files(sky: Any, base_dir: Path) -> list[SceneFile]:
+    """A skybox's images: the faces (as the scene names them; a validated scene's are px nx py
+    ny pz nz), or the one cross, strip or equirect image."""
+    if sky is None:
+        return []
+    out: list[SceneFile] = []
+    faces = _get(sky, "faces")
+    if isinstance(faces, dict):
+        for face, img in faces.items():
+            if isinstance(img, str) and img.strip():
+                out.append(SceneFile(resolve_relative(base_dir, img), "skybox", ("skybox", "faces", face), img))
+    for form in ("cross", "strip", "equirect"):
+        img = _get(sky, form)
+        if isinstance(img, str) and img.strip():
+            out.append(SceneFile(resolve_relative(base_dir, img), "skybox", ("skybox", form), img))
+    return out
+
+
 def declared_files(scene: Any, base_dir: Path) -> list[SceneFile]:
     """The files a scene (a validated ``Scene`` or its raw YAML mapping) names, in file order."""
     out: list[SceneFile] = []
@@ -59,6 +77,7 @@ def declared_files(scene: Any, base_dir: Path) -> list[SceneFile]:
             tex = _get(mat, "texture")
             if isinstance(tex, str) and tex.strip():
                 out.append(SceneFile(resolve_relative(base_dir, tex), "texture", ("materials", name, "texture"), tex))
+    out.extend(_skybox_files(_get(scene, "skybox"), base_dir))
     for obj, loc in _objects(_get(scene, "objects"), ("objects",)):
         mesh = _get(obj, "mesh")
         if isinstance(mesh, str) and mesh.strip() and is_mesh_path(mesh):

@@ -17,6 +17,7 @@ from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Fie
 
 SCENE_FORMAT_VERSION = 1
 MAX_LIGHTS = 32            # non-ambient lights per scene (ambient lights are summed)
+MAX_SHADOWS = 4            # lights with a shadow map per scene (renderlist.MAX_SHADOWS)
 MAX_DIMENSION = 16384
 BUILTIN_MESHES = ("cube", "sphere", "plane", "cylinder", "cone", "torus", "quad", "lowpoly_sphere")
 

@@ -1,7 +1,7 @@
 """Validate scene data against the models; collect every error with its ``file:line:col``.
 
 All errors are collected (pydantic's, mapped to their YAML position by :mod:`.error_map`,
-and the cross-reference checks: material names, unique object names, light limit, meshes
+and the cross-reference checks: material names, unique object names, light and shadow limits, meshes
 and textures on disk, features not supported yet) and raised together as one
 :class:`SceneError`.
 """
@@ -63,6 +63,11 @@ def _semantic_diagnostics(scene: m.Scene, marks: Marks, path: Path) -> list[Diag
     lights = [lt for lt in scene.lights if lt.type != "ambient"]
     if len(lights) > m.MAX_LIGHTS:
         add(("lights",), f"too many lights: {len(lights)} (at most {m.MAX_LIGHTS} non-ambient lights)",
+            prefer_key=True)
+
+    shadowed = [i for i, lt in enumerate(scene.lights) if getattr(lt, "shadow", False)]
+    for i in shadowed[m.MAX_SHADOWS:]:
+        add(("lights", i, "shadow"), f"too many lights with shadows: {len(shadowed)} (at most {m.MAX_SHADOWS})",
             prefer_key=True)
 
     mats = scene.materials

@@ -1,5 +1,15 @@
 // Lighting of CONTRACT.md: ambient, directional, point and spot lights; Blinn or Phong specular.
 // Needs include/pass.glsl (the lights and the eye) and one of SPECULAR_BLINN / SPECULAR_PHONG defined.
+// RECEIVE_SHADOWS (the number of shadow maps): a light with a map (u_light_shadow[i] >= 0) adds
+// its diffuse and specular times its shadow visibility (include/shadow.glsl; in shadow: its
+// ambient term only). Per vertex (PER_VERTEX, in the vertex shader) those terms go to
+// g_shadowed[map] instead, and the fragment shader adds them times the visibility per pixel.
+#if defined(RECEIVE_SHADOWS) && !defined(PER_VERTEX)
+#include "include/shadow.glsl"
+#endif
+#if defined(RECEIVE_SHADOWS) && defined(PER_VERTEX)
+vec3 g_shadowed[RECEIVE_SHADOWS];
+#endif
 
 uniform vec3 u_mat_specular;
 uniform float u_mat_shininess;
@@ -15,6 +25,12 @@ float specular_power(float x) {
 vec3 shade(vec3 P, vec3 N, vec3 Ma, vec3 Md) {
     vec3 V = normalize(u_eye - P);
     vec3 total = u_ambient * Ma;
+#if defined(RECEIVE_SHADOWS) && defined(PER_VERTEX)
+    for (int s = 0; s < RECEIVE_SHADOWS; ++s) g_shadowed[s] = vec3(0.0);
+#elif defined(RECEIVE_SHADOWS)
+    float vis[RECEIVE_SHADOWS];             // once per map, outside the light loop (cheaper on SIMD rasterisers)
+    for (int s = 0; s < RECEIVE_SHADOWS; ++s) vis[s] = shadow_visibility(s, P, N);
+#endif
     for (int i = 0; i < u_light_count; ++i) {
         vec3 L;
         float atten = 1.0;
@@ -47,6 +63,18 @@ vec3 shade(vec3 P, vec3 N, vec3 Ma, vec3 Md) {
             specular = C * u_mat_specular * specular_power(dot(N, H));
 #endif
         }
+#ifdef RECEIVE_SHADOWS
+        int s = u_light_shadow[i];
+#ifdef PER_VERTEX
+        if (s >= 0) {
+            g_shadowed[s] = spot * (diffuse + specular) * atten;
+            total += u_light_ambient[i] * Ma * atten;
+            continue;
+        }
+#else
+        if (s >= 0) spot *= vis[s];
+#endif
+#endif
         total += (u_light_ambient[i] * Ma + spot * (diffuse + specular)) * atten;
     }
     return total + u_mat_emissive;

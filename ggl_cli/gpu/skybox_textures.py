@@ -1,0 +1,102 @@
+"""GPU textures of a skybox (``assets/skybox.py`` gives the CPU data): one sRGB cube map with
+CPU-built mipmaps (linear-light box filter, ``gpu/mipmaps.py``), clamped edges and seamless
+filtering across faces; or, for an equirect image, one sRGB 2D texture with mipmaps that
+repeats in u (the atan2 wrap) and clamps in v (the poles).
+
+Seamless cube filtering is set on the texture itself (``GL_ARB_seamless_cubemap_per_texture``,
+which Mesa and AMD expose) so no other cube map changes; where that extension is missing the
+context-wide ``GL_TEXTURE_CUBE_MAP_SEAMLESS`` (core since GL 3.2) is enabled instead. moderngl
+has no call for either, nor for cube mip levels or wrap modes: they go through the GL entry
+points that ``gpu/mipmaps.py`` loads.
+"""
+
+from __future__ import annotations
+
+import ctypes
+
+import numpy as np
+
+from ..assets.skybox import SkyboxData, gl_face
+from ..errors import AssetError
+from .mipmaps import _gl, mip_chain, upload_mipmaps
+
+GL_SRGB8_ALPHA8 = 0x8C43
+GL_TEXTURE_CUBE_MAP = 0x8513
+GL_TEXTURE_CUBE_MAP_POSITIVE_X = 0x8515
+GL_TEXTURE_CUBE_MAP_SEAMLESS = 0x884F
+GL_TEXTURE_WRAP_S = 0x2802
+GL_TEXTURE_WRAP_T = 0x2803
+GL_TEXTURE_WRAP_R = 0x8072
+GL_CLAMP_TO_EDGE = 0x812F
+GL_TEXTURE_MAX_LEVEL = 0x813D
+GL_TEXTURE0 = 0x84C0
+GL_RGBA = 0x1908
+GL_UNSIGNED_BYTE = 0x1401
+GL_UNPACK_ALIGNMENT = 0x0CF5
+PER_TEXTURE_SEAMLESS = ("GL_ARB_seamless_cubemap_per_texture", "GL_AMD_seamless_cubemap_per_texture")
+
+
+def seamless_per_texture(ctx) -> bool:
+    return any(ext in ctx.extensions for ext in PER_TEXTURE_SEAMLESS)
+
+
+def create_cube(ctx, sky: SkyboxData):
+    """The cube texture of a cube-form skybox: level 0 from the faces, levels 1.. built on the
+    CPU, trilinear filtering, edges clamped, seamless."""
+    import moderngl
+    faces = [gl_face(i, f) for i, f in enumerate(sky.faces)]
+    size = int(faces[0].shape[0])
+    limit = int(ctx.info.get("GL_MAX_CUBE_MAP_TEXTURE_SIZE", 0) or 0)
+    if limit and size > limit:
+        raise AssetError.at(sky.sources[0] if sky.sources else "skybox",
+                            f"skybox faces are {size}x{size} pixels; this GL implementation's cube maps "
+                            f"are at most {limit}x{limit}")
+    data = b"".join(f.tobytes() for f in faces)
+    tex = ctx.texture_cube((size, size), 4, data, internal_format=GL_SRGB8_ALPHA8)
+    gl = _gl()
+    per_texture = seamless_per_texture(ctx)
+    if gl is None:                              # no GL entry points: the GPU builds the levels
+        tex.build_mipmaps()
+    else:
+        chains = [mip_chain(f, True) for f in faces]
+        gl["glActiveTexture"](GL_TEXTURE0)
+        gl["glBindTexture"](GL_TEXTURE_CUBE_MAP, tex.glo)
+        gl["glPixelStorei"](GL_UNPACK_ALIGNMENT, 1)
+        for i, chain in enumerate(chains):
+            for level, img in enumerate(chain, start=1):
+                h, w = img.shape[:2]
+                gl["glTexImage2D"](GL_TEXTURE_CUBE_MAP_POSITIVE_X + i, level, GL_SRGB8_ALPHA8, w, h, 0, GL_RGBA,
+                                   GL_UNSIGNED_BYTE, img.ctypes.data_as(ctypes.c_void_p))
+        gl["glTexParameteri"](GL_TEXTURE_CUBE_MAP, GL_TEXTURE_MAX_LEVEL, len(chains[0]))
+        for wrap in (GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R):
+            gl["glTexParameteri"](GL_TEXTURE_CUBE_MAP, wrap, GL_CLAMP_TO_EDGE)
+        if per_texture:
+            gl["glTexParameteri"](GL_TEXTURE_CUBE_MAP, GL_TEXTURE_CUBE_MAP_SEAMLESS, 1)
+        gl["glBindTexture"](GL_TEXTURE_CUBE_MAP, 0)
+    if gl is None or not per_texture:
+        ctx.enable_direct(GL_TEXTURE_CUBE_MAP_SEAMLESS)
+    tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+    return tex
+
+
+def create_equirect(ctx, sky: SkyboxData):
+    """The 2D texture of an equirect skybox, row 0 (straight up) uploaded first, so the
+    shader samples it at the contract's (u, v) as they are. Trilinear, not anisotropic: the
+    shader's gradients already give the poles their true footprint, and llvmpipe's
+    anisotropic path, given explicit gradients, samples far off at the atan2 wrap."""
+    import moderngl
+    assert sky.equirect is not None
+    pixels = np.ascontiguousarray(sky.equirect)
+    h, w = pixels.shape[:2]
+    tex = ctx.texture((w, h), 4, pixels.tobytes(), internal_format=GL_SRGB8_ALPHA8)
+    if not upload_mipmaps(tex, pixels, GL_SRGB8_ALPHA8, True):
+        tex.build_mipmaps()
+    tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+    tex.repeat_x = True                         # u wraps around at the back (+Z)
+    tex.repeat_y = False                        # v stops at the poles
+    return tex
+
+
+def create(ctx, sky: SkyboxData):
+    return create_equirect(ctx, sky) if sky.form == "equirect" else create_cube(ctx, sky)
+

@@ -1,0 +1,4 @@
+// Shadow-map pass: depth only (the target has no colour attachment).
+
+void main() {
+}

@@ -1,0 +1,16 @@
+// Shadow-map pass (compile/shadows.py): instanced casters in the light's view, depth only.
+// Declares the surface vertex layout (the draw feeds the mesh's buffer as it is); only the
+// position and the model matrix are used.
+
+#include "include/pass.glsl"
+
+in vec3 in_position;
+in vec3 in_normal;
+in vec2 in_uv;
+in vec3 in_color;
+in mat4 in_model;          // per instance
+in mat3 in_normal_matrix;  // per instance
+
+void main() {
+    gl_Position = u_view_projection * (in_model * vec4(in_position, 1.0));
+}
