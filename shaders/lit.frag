@@ -58,7 +58,16 @@ void main() {
     vec3 color = v_color;
 #ifdef RECEIVE_SHADOWS
     vec3 Ns = gl_FrontFacing ? normalize(v_normal) : -normalize(v_normal);
-    for (int s = 0; s < RECEIVE_SHADOWS; ++s) color += shadow_visibility(s, v_world, Ns) * v_shadowed[s];
+    color += shadow_visibility_of(0, v_world, Ns) * v_shadowed[0];
+#if RECEIVE_SHADOWS > 1
+    color += shadow_visibility_of(1, v_world, Ns) * v_shadowed[1];
+#endif
+#if RECEIVE_SHADOWS > 2
+    color += shadow_visibility_of(2, v_world, Ns) * v_shadowed[2];
+#endif
+#if RECEIVE_SHADOWS > 3
+    color += shadow_visibility_of(3, v_world, Ns) * v_shadowed[3];
+#endif
 #endif
 #else
     vec3 N = normalize(v_normal);

@@ -12,7 +12,7 @@ from ..renderlist import MESH_LAYOUT, MeshRef, RenderState
 from . import transforms as tf
 from .builder import DrawKind, FrameBuilder
 from .materials import surface_program
-from .shadows import shadow_count
+from .shadows import shadow_signature
 
 PLANE = "builtin:plane"
 
@@ -23,7 +23,7 @@ def produce(b: FrameBuilder) -> None:
         return
     params = b.materials.scene(g.material, uv_scale=(g.texture_repeat, g.texture_repeat))
     b.library.mesh(PLANE)
-    prog = surface_program(g.shading, params.texture is not None, False, params, shadow_count(b.instant.lights))
+    prog = surface_program(g.shading, params.texture is not None, False, params, shadow_signature(b.instant.lights))
     kind = b.add_kind((DrawKind(MeshRef(PLANE, 0, 2), prog, params, RenderState(cull="none"), MESH_LAYOUT),))
     h = g.size / 2.0
     b.add_rows(["ground"], tf.scaling((g.size, 1.0, g.size))[None],

@@ -37,10 +37,12 @@ Blend = Literal["opaque", "cutoff", "transparent"]
 
 
 def surface_program(shading: str, textured: bool, vertex_colors: bool,
-                    material: MaterialParams | None = None, shadows: int = 0) -> ProgramKey:
+                    material: MaterialParams | None = None,
+                    shadows: tuple[tuple[int, int], ...] = ()) -> ProgramKey:
     """``shaders/lit.*`` with the defines of a shading mode (and of ``material``'s alpha
-    handling: none for opaque materials, so their programs never change). ``shadows``: the
-    number of shadow maps the surface receives (``RECEIVE_SHADOWS``; unlit receives none)."""
+    handling: none for opaque materials, so their programs never change). ``shadows``: (kind
+    code, filter taps) of each shadow map the surface receives (``RECEIVE_SHADOWS`` = their
+    number, ``SHADOW_KIND_<j>``, ``SHADOW_TAPS_<j>``; unlit receives none)."""
     defines: dict[str, str] = {"MAX_LIGHTS": str(MAX_LIGHTS)}
     if shading == "unlit":
         defines["UNLIT"] = "1"
@@ -53,7 +55,10 @@ def surface_program(shading: str, textured: bool, vertex_colors: bool,
     if vertex_colors:
         defines["HAS_VERTEX_COLOR"] = "1"
     if shadows and shading != "unlit":
-        defines["RECEIVE_SHADOWS"] = str(shadows)
+        defines["RECEIVE_SHADOWS"] = str(len(shadows))
+        for j, (kind, taps) in enumerate(shadows):
+            defines[f"SHADOW_KIND_{j}"] = str(kind)
+            defines[f"SHADOW_TAPS_{j}"] = str(taps)
     if material is not None and material.blend != "opaque":
         defines["TRANSPARENT" if material.transparent else "ALPHA_CUTOFF"] = "1"
         if material.alpha_texture is not None:

@@ -11,13 +11,13 @@ from ..schema import models as m
 from . import transforms as tf
 from .builder import DrawKind, FrameBuilder
 from .materials import Materials, surface_program
-from .shadows import shadow_count
+from .shadows import shadow_signature
 
 OPEN_MESHES = ("plane", "quad")     # single-sided geometry: draw both faces
 
 
 def _draw_kinds(obj: m.SceneObject, mesh_key: str, data, materials: Materials,
-                shadows: int = 0) -> tuple[DrawKind, ...]:
+                shadows: tuple[tuple[int, int], ...] = ()) -> tuple[DrawKind, ...]:
     closed = obj.mesh not in OPEN_MESHES and obj.mesh in m.BUILTIN_MESHES
     state = RenderState(cull="back" if closed else "none")
     layout = MESH_LAYOUT_COLORS if data.colors is not None else MESH_LAYOUT
@@ -30,7 +30,7 @@ def _draw_kinds(obj: m.SceneObject, mesh_key: str, data, materials: Materials,
         else:
             params = materials.scene(None)
         prog = surface_program(obj.shading, params.texture is not None, data.colors is not None, params,
-                               shadows if obj.receive_shadows else 0)
+                               shadows if obj.receive_shadows else ())
         out.append(DrawKind(MeshRef(mesh_key, g.start, g.count), prog, params, state, layout))
     return tuple(out)
 
@@ -40,7 +40,7 @@ def produce(b: FrameBuilder) -> None:
     if not len(table):
         return
     world = tf.world_matrices(table.position, table.rotation, table.scale, table.parents)
-    shadows = shadow_count(b.instant.lights)
+    shadows = shadow_signature(b.instant.lights)
     ids = np.empty(len(table.kind_keys), np.int64)
     kind_spheres = np.empty((len(table.kind_keys), 4))
     for i, obj in enumerate(table.kind_objects):

@@ -85,9 +85,22 @@ def shadow_lights(lights) -> list[tuple[int, Any]]:
     return out
 
 
-def shadow_count(lights) -> int:
-    """How many shadow maps a frame of these lights has (surface programs' ``RECEIVE_SHADOWS``)."""
-    return len(shadow_lights(lights))
+#: Light kinds as the shaders number them (``SHADOW_KIND_<j>``, ``u_shadow_info[j].x``).
+KIND_CODES = {"directional": 1, "point": 2, "spot": 3}
+
+
+def filter_taps(softness: float) -> int:
+    """Taps per axis of the PCF grid for a filter radius in texels (``SHADOW_TAPS_<j>``):
+    at most a texel apart, 1 to 6."""
+    return min(6, max(1, math.ceil(2.0 * softness)))
+
+
+def shadow_signature(lights) -> tuple[tuple[int, int], ...]:
+    """(kind code, filter taps) of each shadow map a frame of these lights has: the surface
+    programs' ``RECEIVE_SHADOWS`` (their number) and the per-map constants, so that the
+    shaders compile each map's lookup with its kind and grid fixed (no branches or loops
+    left to evaluate per pixel)."""
+    return tuple((KIND_CODES[lt.type], filter_taps(_settings(lt)[2])) for _, lt in shadow_lights(lights))
 
 
 def _unit(v) -> np.ndarray:

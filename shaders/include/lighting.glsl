@@ -29,7 +29,16 @@ vec3 shade(vec3 P, vec3 N, vec3 Ma, vec3 Md) {
     for (int s = 0; s < RECEIVE_SHADOWS; ++s) g_shadowed[s] = vec3(0.0);
 #elif defined(RECEIVE_SHADOWS)
     float vis[RECEIVE_SHADOWS];             // once per map, outside the light loop (cheaper on SIMD rasterisers)
-    for (int s = 0; s < RECEIVE_SHADOWS; ++s) vis[s] = shadow_visibility(s, P, N);
+    vis[0] = shadow_visibility_of(0, P, N);
+#if RECEIVE_SHADOWS > 1
+    vis[1] = shadow_visibility_of(1, P, N);
+#endif
+#if RECEIVE_SHADOWS > 2
+    vis[2] = shadow_visibility_of(2, P, N);
+#endif
+#if RECEIVE_SHADOWS > 3
+    vis[3] = shadow_visibility_of(3, P, N);
+#endif
 #endif
     for (int i = 0; i < u_light_count; ++i) {
         vec3 L;

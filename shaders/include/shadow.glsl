@@ -48,10 +48,12 @@ int shadow_face(vec3 d, out float axial) {
 
 // 1 where shadow map s sees the light reach P, 0 in its shadow, filtered in between.
 // N: the unit normal of the shaded side of the surface.
-float shadow_visibility(int s, vec3 P, vec3 N) {
+// kind (1 directional, 2 point, 3 spot) and n (taps per axis) are the map's compile-time
+// constants SHADOW_KIND_<s> and SHADOW_TAPS_<s> (see shadow_visibility_of below), so the
+// compiler drops the other kinds' code and unrolls the filter grid.
+float shadow_visibility(int s, int kind, int n, vec3 P, vec3 N) {
     vec4 info = u_shadow_info[s];
     vec4 filt = u_shadow_filter[s];
-    int kind = int(info.x + 0.5);
     int light = int(info.z + 0.5);
     float texel = info.w;                       // world size of a texel (per unit of distance: spot, point)
     float axial = 1.0;
@@ -65,8 +67,7 @@ float shadow_visibility(int s, vec3 P, vec3 N) {
     vec3 p = q.xyz / q.w;
     if (p.z >= 1.0) return 1.0;                 // beyond the far plane
     if (kind != 2 && (p.x < 0.0 || p.y < 0.0 || p.x > 1.0 || p.y > 1.0)) return 1.0;
-    float r = filt.y;
-    int n = clamp(int(ceil(2.0 * r)), 1, 6);    // taps per axis, at most a texel apart up to radius 3
+    float r = filt.y;                           // n = clamp(ceil(2 r), 1, 6): taps at most a texel apart
     if (n == 1) return shadow_tap(s, p);
     float step = 2.0 * r / float(n);
     float first = -0.5 * step * float(n - 1);
@@ -79,3 +80,6 @@ float shadow_visibility(int s, vec3 P, vec3 N) {
     }
     return sum / float(n * n);
 }
+
+// Visibility through map s (a literal 0..3) with its kind and filter fixed at compile time.
+#define shadow_visibility_of(s, P, N) shadow_visibility(s, SHADOW_KIND_##s, SHADOW_TAPS_##s, P, N)
