@@ -1,18 +1,19 @@
 # yaml-language-server: $schema=../schemas/scene.schema.json
-# The showcase: every light type, textured ground, built-in meshes, an OBJ model and children.
+# The showcase: every light type (the directional and the spot casting shadows), a sky, textured
+# ground, built-in meshes, an OBJ model and children.
 ggl: 1
 output:
   width: 640
   height: 480
   samples: 4
-  background: "#1b2230"
+  background: "#1b2230"      # not seen: the sky covers it
 camera:
   position: [4.2, 3.1, 6.4]
   target: [0, 0.7, 0]
   fov: 45
 lights:
   - {type: ambient, color: [0.06, 0.06, 0.08]}
-  - {type: directional, direction: [-0.6, -1.0, -0.4], color: [1.0, 0.95, 0.85], intensity: 0.55}
+  - {type: directional, direction: [-1.0, -0.9, 0.25], color: [1.0, 0.95, 0.85], intensity: 0.8, shadow: true}
   - type: point
     position: [-2.2, 1.6, 1.8]
     color: "#ff9a3c"
@@ -26,6 +27,10 @@ lights:
     exponent: 1.5
     color: [0.55, 0.75, 1.0]
     intensity: 1.6
+    shadow: {softness: 2}
+skybox:
+  cross: ../assets/textures/skybox/sky_cross.png
+  rotation: -100                   # the sun off to the right, where the directional light comes from
 materials:
   floor: {diffuse: [0.8, 0.8, 0.8], specular: [0.1, 0.1, 0.1], shininess: 16, texture: ../assets/textures/checker.png}
   marble: {diffuse: [0.9, 0.9, 0.9], specular: [0.8, 0.8, 0.8], shininess: 96, texture: ../assets/textures/marble.png}
@@ -34,7 +39,7 @@ materials:
   jade: {diffuse: "#3aa37a", specular: [0.4, 0.4, 0.4], shininess: 32}
   lamp: {diffuse: [1.0, 0.75, 0.45], emissive: [1.0, 0.6, 0.25]}
   grid: {diffuse: [1, 1, 1], texture: ../assets/textures/uv_grid.png}
-ground: {size: 14, material: floor, texture_repeat: 3}
+ground: {size: 42, material: floor, texture_repeat: 9}
 objects:
   - {name: marble_ball, mesh: sphere, material: marble, position: [0, 0.75, 0], scale: 1.5}
   - {name: brick_block, mesh: cube, material: brick, position: [-1.9, 0.5, -1.1], rotation: [0, 25, 0]}
@@ -46,6 +51,6 @@ objects:
     scale: [0.8, 0.5, 0.8]
     children:
       - {name: cone_on_top, mesh: cone, material: jade, position: [0, 1.5, 0], scale: [0.9, 2.0, 0.9], shading: phong}
-  - {name: lamp_bulb, mesh: sphere, material: lamp, position: [-2.2, 1.6, 1.8], scale: 0.18, shading: unlit}
+  - {name: lamp_bulb, mesh: sphere, material: lamp, position: [-2.2, 1.6, 1.8], scale: 0.18, shading: unlit, cast_shadows: false}
   - {name: ring, mesh: torus, material: gold, position: [0.9, 0.15, 2.3], rotation: [0, 0, 0], scale: 0.9, shading: blinn_vertex}
   - {name: tile, mesh: quad, material: grid, position: [1.2, 1.1, -2.6], rotation: [0, -20, 0], scale: 1.6}

@@ -141,8 +141,10 @@ def test_the_pool_allocates_each_target_once_and_reuses_it(renderer):
 def test_scene_renders_reuse_their_targets_across_frames(renderer):
     scene = ROOT / "scenes" / "showcase.yaml"
     renderer.render(scene)
-    stats = renderer.render(scene).stats
-    assert stats.targets["created"] == 0 and stats.targets["reused"] == 2    # main + output
+    again = renderer.render(scene)
+    stats, targets = again.stats, again.renderlist.targets
+    assert [t.name for t in targets] == ["shadow0", "shadow1", "main", "output"]   # its two shadow maps
+    assert stats.targets["created"] == 0 and stats.targets["reused"] == len(targets)
 
 
 def test_cube_target_faces_are_drawn_in_order():
@@ -210,8 +212,9 @@ def _scene_pass(item: DrawItem) -> RenderList:
 
 def test_a_misspelt_uniform_fails_in_strict_mode(renderer):
     from ggl_cli.gpu.executor import Executor
-    good = _cube_item((("u_mat_diffuse", (0.5, 0.5, 0.5)),))
-    typo = _cube_item((("u_mat_difuse", (0.5, 0.5, 0.5)),))
+    ambient = ("u_mat_ambient", (0.5, 0.5, 0.5))     # lit by the pass's ambient light alone
+    good = _cube_item((ambient, ("u_mat_diffuse", (0.5, 0.5, 0.5))))
+    typo = _cube_item((ambient, ("u_mat_difuse", (0.5, 0.5, 0.5))))
     ex: Executor = renderer.executor
     assert ex.strict                                  # the suite runs with GGL_STRICT_GPU=1 (conftest)
     assert ex.execute(_scene_pass(good)).pixels.max() > 0
@@ -223,7 +226,7 @@ def test_a_misspelt_uniform_fails_in_strict_mode(renderer):
     ex.strict = False                                 # outside strict mode a misspelt uniform is skipped
     try:
         assert np.array_equal(ex.execute(_scene_pass(typo)).pixels,
-                              ex.execute(_scene_pass(_cube_item(()))).pixels)
+                              ex.execute(_scene_pass(_cube_item((ambient,)))).pixels)
     finally:
         ex.strict = True
 
