@@ -485,6 +485,17 @@ def test_missing_face_reported_at_its_scene_line(tmp_path):
     assert f"{scene}:7:" in proc.stderr and "py.png" in proc.stderr, proc.stderr    # the py line
 
 
+def test_missing_face_written_with_an_alias_reported_at_its_line(tmp_path):
+    _faces_sky(tmp_path, _missing)
+    aliases = {"px": "right", "nx": "left", "py": "top", "ny": "bottom", "pz": "back", "nz": "front"}
+    scene = tmp_path / "scene.yaml"
+    scene.write_text("ggl: 1\ncamera: {position: [0, 0, 1]}\nskybox:\n  faces:\n"
+                     + "".join(f"    {aliases[f]}: {f}.png\n" for f in FACES))
+    proc = run_ggl("check", str(scene), cwd=tmp_path)
+    assert proc.returncode == 2
+    assert f"{scene}:7:" in proc.stderr and "skybox.faces.top" in proc.stderr, proc.stderr   # the top line
+
+
 def test_skybox_files_are_declared(tmp_path):
     from ggl_cli.io.scene_files import declared_files
     data = {"skybox": {"faces": {"front": "f.png", "px": "r.png"}}}

@@ -48,6 +48,20 @@ def _iter_objects(objs: list[m.SceneObject], loc: Loc):
         yield from _iter_objects(obj.children, here + ("children",))
 
 
+def _written_face(loc: Loc, marks: Marks) -> Loc:
+    """A skybox face's location as the file writes it: the validated scene names faces px ..
+    nz, the file may use an alias (front, right...)."""
+    if loc[:2] != ("skybox", "faces") or len(loc) != 3:
+        return loc
+    faces = marks.find(loc[:2])
+    if marks.find(loc) != faces:
+        return loc
+    for alias, face in m.SKYBOX_ALIASES.items():
+        if face == loc[2] and marks.find(loc[:2] + (alias,)) != faces:
+            return loc[:2] + (alias,)
+    return loc
+
+
 def _semantic_diagnostics(scene: m.Scene, marks: Marks, path: Path) -> list[Diagnostic]:
     file = str(path)
     diags: list[Diagnostic] = []
@@ -90,7 +104,7 @@ def _semantic_diagnostics(scene: m.Scene, marks: Marks, path: Path) -> list[Diag
         from ..assets.files import asset_path_problem
         problem = asset_path_problem(f.path, f.kind)
         if problem:
-            add(f.loc, problem)
+            add(_written_face(f.loc, marks), problem)
 
     if scene.ground is not None:
         check_material(scene.ground.material, ("ground", "material"))
