@@ -35,6 +35,7 @@ import numpy as np
 
 from ..renderlist import (
     MAX_LIGHTS,
+    SHADOW_KINDS,
     CameraData,
     DrawItem,
     Pass,
@@ -85,10 +86,6 @@ def shadow_lights(lights) -> list[tuple[int, Any]]:
     return out
 
 
-#: Light kinds as the shaders number them (``SHADOW_KIND_<j>``, ``u_shadow_info[j].x``).
-KIND_CODES = {"directional": 1, "point": 2, "spot": 3}
-
-
 def filter_taps(softness: float) -> int:
     """Taps per axis of the PCF grid for a filter radius in texels (``SHADOW_TAPS_<j>``):
     at most a texel apart, 1 to 6."""
@@ -96,11 +93,12 @@ def filter_taps(softness: float) -> int:
 
 
 def shadow_signature(lights) -> tuple[tuple[int, int], ...]:
-    """(kind code, filter taps) of each shadow map a frame of these lights has: the surface
-    programs' ``RECEIVE_SHADOWS`` (their number) and the per-map constants, so that the
+    """(kind code in :data:`~ggl_cli.renderlist.SHADOW_KINDS`, filter taps) of each shadow map
+    a frame of these lights has: the surface programs' ``RECEIVE_SHADOWS`` (their number) and
+    the per-map constants, so that the
     shaders compile each map's lookup with its kind and grid fixed (no branches or loops
     left to evaluate per pixel)."""
-    return tuple((KIND_CODES[lt.type], filter_taps(_settings(lt)[2])) for _, lt in shadow_lights(lights))
+    return tuple((SHADOW_KINDS[lt.type], filter_taps(_settings(lt)[2])) for _, lt in shadow_lights(lights))
 
 
 def _unit(v) -> np.ndarray:
