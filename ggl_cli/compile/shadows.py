@@ -95,9 +95,8 @@ def filter_taps(softness: float) -> int:
 def shadow_signature(lights) -> tuple[tuple[int, int], ...]:
     """(kind code in :data:`~ggl_cli.renderlist.SHADOW_KINDS`, filter taps) of each shadow map
     a frame of these lights has: the surface programs' ``RECEIVE_SHADOWS`` (their number) and
-    the per-map constants, so that the
-    shaders compile each map's lookup with its kind and grid fixed (no branches or loops
-    left to evaluate per pixel)."""
+    the per-map constants, so that the shaders compile each map's lookup with its kind and
+    grid fixed (no branches or loops left to evaluate per pixel)."""
     return tuple((SHADOW_KINDS[lt.type], filter_taps(_settings(lt)[2])) for _, lt in shadow_lights(lights))
 
 
