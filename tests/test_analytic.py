@@ -3,10 +3,9 @@ evaluated independently in numpy (no ggl code is used to compute the expectation
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
+from contract_lighting import contract_lighting
 
 W, H = 64, 48
 ORTHO_H = 6.0
@@ -38,52 +37,7 @@ def pixel_world_positions() -> np.ndarray:
 
 
 def expected(lights, mat, specular_model="blinn", eye=EYE) -> np.ndarray:
-    P = pixel_world_positions()
-    N = np.array([0.0, 1.0, 0.0])
-    V = eye - P
-    V /= np.linalg.norm(V, axis=-1, keepdims=True)
-    Md = np.array(mat.get("diffuse", [0.8, 0.8, 0.8]))
-    Ma = np.array(mat.get("ambient", Md))
-    Ms = np.array(mat.get("specular", [0, 0, 0]))
-    shin = mat.get("shininess", 32)
-    total = np.zeros(P.shape)
-    for lt in lights:
-        C = np.array(lt.get("color", [1, 1, 1])) * lt.get("intensity", 1.0)
-        if lt["type"] == "ambient":
-            total += C * Ma
-            continue
-        A = np.array(lt.get("ambient", [0, 0, 0]))
-        if lt["type"] == "directional":
-            d = np.array(lt["direction"], float)
-            L = np.broadcast_to(-d / np.linalg.norm(d), P.shape)
-            att = np.ones(P.shape[:2])
-        else:
-            to_light = np.array(lt["position"], float) - P
-            dist = np.linalg.norm(to_light, axis=-1)
-            L = to_light / dist[..., None]
-            a = {"constant": 1.0, "linear": 0.0, "quadratic": 0.0, **lt.get("attenuation", {})}
-            att = 1.0 / (a["constant"] + a["linear"] * dist + a["quadratic"] * dist ** 2)
-        spot = np.ones(P.shape[:2])
-        if lt["type"] == "spot":
-            d = np.array(lt["direction"], float)
-            d /= np.linalg.norm(d)
-            cos_theta = (-L * d).sum(-1)
-            co = math.cos(math.radians(lt.get("outer_cone", 45)) / 2)
-            ci = math.cos(math.radians(lt.get("inner_cone", 30)) / 2)
-            t = np.clip((cos_theta - co) / (ci - co), 0, 1)
-            spot = t ** lt.get("exponent", 1.0)
-        ndl = L @ N
-        diff = C * Md * np.maximum(ndl, 0)[..., None]
-        if specular_model == "blinn":
-            Hv = L + V
-            Hv /= np.linalg.norm(Hv, axis=-1, keepdims=True)
-            s = np.maximum(Hv @ N, 0) ** shin
-        else:
-            R = 2 * ndl[..., None] * N - L        # reflect(-L, N)
-            s = np.maximum((R * V).sum(-1), 0) ** shin
-        spec = C * Ms * np.where(ndl > 0, s, 0)[..., None]
-        total += (A * Ma + spot[..., None] * (diff + spec)) * att[..., None]
-    total += np.array(mat.get("emissive", [0, 0, 0]))
+    total = contract_lighting(pixel_world_positions(), np.array([0.0, 1.0, 0.0]), eye, lights, mat, specular_model)
     return np.round(np.clip(total, 0, 1) * 255)
 
 

@@ -475,25 +475,19 @@ def test_bad_skybox_file_is_exit_2_naming_it(name, tmp_path):
     assert check.returncode == 2 and bad in check.stderr, check.stderr
 
 
-def test_missing_face_reported_at_its_scene_line(tmp_path):
+@pytest.mark.parametrize("names", ["canonical", "aliases"])
+def test_missing_face_reported_at_its_scene_line(tmp_path, names):
+    """py.png is missing: the message points at its line (the 7th), however the face is named."""
     _faces_sky(tmp_path, _missing)
+    key = {"px": "right", "nx": "left", "py": "top", "ny": "bottom", "pz": "back", "nz": "front"}
+    written = {f: f if names == "canonical" else key[f] for f in FACES}
     scene = tmp_path / "scene.yaml"
     scene.write_text("ggl: 1\ncamera: {position: [0, 0, 1]}\nskybox:\n  faces:\n"
-                     + "".join(f"    {f}: {f}.png\n" for f in FACES))
+                     + "".join(f"    {written[f]}: {f}.png\n" for f in FACES))
     proc = run_ggl("check", str(scene), cwd=tmp_path)
     assert proc.returncode == 2
-    assert f"{scene}:7:" in proc.stderr and "py.png" in proc.stderr, proc.stderr    # the py line
-
-
-def test_missing_face_written_with_an_alias_reported_at_its_line(tmp_path):
-    _faces_sky(tmp_path, _missing)
-    aliases = {"px": "right", "nx": "left", "py": "top", "ny": "bottom", "pz": "back", "nz": "front"}
-    scene = tmp_path / "scene.yaml"
-    scene.write_text("ggl: 1\ncamera: {position: [0, 0, 1]}\nskybox:\n  faces:\n"
-                     + "".join(f"    {aliases[f]}: {f}.png\n" for f in FACES))
-    proc = run_ggl("check", str(scene), cwd=tmp_path)
-    assert proc.returncode == 2
-    assert f"{scene}:7:" in proc.stderr and "skybox.faces.top" in proc.stderr, proc.stderr   # the top line
+    assert f"{scene}:7:" in proc.stderr and "py.png" in proc.stderr, proc.stderr
+    assert f"skybox.faces.{written['py']}:" in proc.stderr, proc.stderr
 
 
 def test_skybox_files_are_declared(tmp_path):

@@ -9,6 +9,7 @@ import itertools
 
 import numpy as np
 import pytest
+from contract_lighting import contract_lighting
 from PIL import Image
 
 W, H = 64, 48
@@ -96,33 +97,6 @@ def test_unlit_half_transparent_surface_blends_over_what_is_behind(render_dict):
     assert tuple(img[2, 2]) == tuple(to8(BACK))           # outside the pane: the backdrop
 
 
-def blinn_phong(P, N, lights, mat, model):
-    """The contract's lighting sum at points P (..., 3) with normal N."""
-    V = EYE - P
-    V /= np.linalg.norm(V, axis=-1, keepdims=True)
-    Md = np.array(mat["diffuse"])
-    Ma = np.array(mat.get("ambient", Md))
-    Ms = np.array(mat.get("specular", [0, 0, 0]))
-    total = np.zeros(P.shape)
-    for lt in lights:
-        C = np.array(lt.get("color", [1, 1, 1])) * lt.get("intensity", 1.0)
-        if lt["type"] == "ambient":
-            total += C * Ma
-            continue
-        d = np.array(lt["direction"], float)
-        L = np.broadcast_to(-d / np.linalg.norm(d), P.shape)
-        ndl = L @ N
-        if model == "blinn":
-            Hv = L + V
-            Hv /= np.linalg.norm(Hv, axis=-1, keepdims=True)
-            s = np.maximum(Hv @ N, 0) ** mat["shininess"]
-        else:
-            R = 2 * ndl[..., None] * N - L
-            s = np.maximum((R * V).sum(-1), 0) ** mat["shininess"]
-        total += C * Md * np.maximum(ndl, 0)[..., None] + C * Ms * np.where(ndl > 0, s, 0)[..., None]
-    return total
-
-
 @pytest.mark.parametrize("shading", ["blinn", "phong", "blinn_vertex"])
 def test_lit_transparent_surface_blends_its_shaded_colour(render_dict, shading):
     lights = [{"type": "ambient", "color": [0.1, 0.1, 0.1]},
@@ -132,7 +106,7 @@ def test_lit_transparent_surface_blends_its_shaded_colour(render_dict, shading):
     img = render_dict(scene([quad("glass", "g", z=1, size=3, shading=shading)], {"g": mat}, lights))
     X, Y = pixel_xy()
     P = np.stack([X, Y, np.ones_like(X)], -1)
-    C = blinn_phong(P, np.array([0.0, 0.0, 1.0]), lights, mat, shading.split("_")[0])
+    C = contract_lighting(P, np.array([0.0, 0.0, 1.0]), EYE, lights, mat, shading.split("_")[0])
     assert C.max() < 1.0                                     # nothing clamps before blending
     assert_close(img, to8(over([(C, 0.55, inside(0, 0, 1.5))])))
 

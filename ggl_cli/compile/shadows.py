@@ -48,6 +48,7 @@ from ..renderlist import (
     TargetRef,
     TextureBinding,
 )
+from ..schema import models as m
 from . import transforms as tf
 from .builder import FrameBuilder
 from .culling import frustum_planes, spheres_visible
@@ -67,10 +68,9 @@ _FACES = (((1, 0, 0), (0, 1, 0)), ((-1, 0, 0), (0, 1, 0)), ((0, 1, 0), (0, 0, 1)
 
 
 def _settings(lt) -> tuple[int | None, float, float]:
-    """(resolution or None for the default, bias, softness) of a light's ``shadow``."""
-    s = lt.shadow
-    if s is True:
-        return None, 1.0, 1.0
+    """(resolution or None for the default, bias, softness) of a light's ``shadow``
+    (``true``: the defaults of :class:`~ggl_cli.schema.models.ShadowSettings`)."""
+    s = m.ShadowSettings() if lt.shadow is True else lt.shadow
     return s.resolution, float(s.bias), float(s.softness)
 
 
