@@ -232,8 +232,8 @@ def _pass(b, name, target, view, proj, eye, casters, world, spheres, kind_ids, o
 
 
 def _matrix(proj, view, tile: np.ndarray | None = None) -> np.ndarray:
-    m = _NDC_TO_TEX @ proj @ view
-    return m if tile is None else tile @ m
+    tex = _NDC_TO_TEX @ proj @ view
+    return tex if tile is None else tile @ tex
 
 
 def produce(b: FrameBuilder, items: list[DrawItem]) -> list[DrawItem]:
