@@ -139,6 +139,9 @@ class VertexLayout:
 MESH_LAYOUT = VertexLayout()
 MESH_LAYOUT_COLORS = VertexLayout(vertex=MESH_ATTRIBUTES + (COLOR_ATTRIBUTE,))
 PROCEDURAL_LAYOUT = VertexLayout(vertex=(), instance=())
+#: Particles: no vertex buffer (the shader makes each quad's six corners), one row of
+#: ``DrawItem.instance_data`` per particle: centre, size, linear RGBA.
+PARTICLE_LAYOUT = VertexLayout(vertex=(), instance=(("in_center", 3), ("in_size", 1), ("in_color", 4)))
 
 
 @dataclass(frozen=True)
@@ -264,8 +267,10 @@ class PassData:
 class DrawItem:
     """One (possibly instanced) draw call.
 
-    ``mesh`` None draws ``vertex_count`` vertices with no buffers (a full-screen triangle);
-    ``uniforms`` are the item's own values (the pass's shared ones are in :class:`PassData`).
+    ``mesh`` None draws ``vertex_count`` vertices with no vertex buffer (a full-screen
+    triangle); with ``instance_data`` (float32 rows laid out as ``layout.instance``, instead of
+    model matrices from ``transforms``) it draws them once per row (particles). ``uniforms``
+    are the item's own values (the pass's shared ones are in :class:`PassData`).
     """
 
     names: tuple[str, ...]           # scene objects drawn by this item, one per instance
@@ -279,9 +284,12 @@ class DrawItem:
     uniforms: tuple[tuple[str, UniformValue], ...] = ()
     vertex_count: int = 0            # procedural draws (``mesh`` None)
     sort_key: tuple = ()
+    instance_data: np.ndarray | None = None   # (instances, floats) float32, read-only
 
     @property
     def instances(self) -> int:
+        if self.instance_data is not None:
+            return int(self.instance_data.shape[0])
         return int(self.transforms.shape[0])
 
     def uniform(self, name: str) -> UniformValue:

@@ -1,6 +1,6 @@
 # yaml-language-server: $schema=../schemas/scene.schema.json
 # The showcase: every light type (the directional and the spot casting shadows), a sky, textured
-# ground, built-in meshes, an OBJ model and children.
+# ground, built-in meshes, an OBJ model, children and particles (sparks from the lamp).
 ggl: 1
 output:
   width: 640
@@ -54,3 +54,19 @@ objects:
   - {name: lamp_bulb, mesh: sphere, material: lamp, position: [-2.2, 1.6, 1.8], scale: 0.18, shading: unlit, cast_shadows: false}
   - {name: ring, mesh: torus, material: gold, position: [0.9, 0.15, 2.3], rotation: [0, 0, 0], scale: 0.9, shading: blinn_vertex}
   - {name: tile, mesh: quad, material: grid, position: [1.2, 1.1, -2.6], rotation: [0, -20, 0], scale: 1.6}
+particles:                         # sparks from the lamp: a plain emitter with gravity
+  - name: sparks
+    count: 600
+    seed: 3
+    position: [-2.2, 1.6, 1.8]
+    lifetime: 1.2
+    speed: [1.2, 2.0]
+    spread: 40
+    gravity: 3.5
+    size: 0.06
+    size_end: 0.02
+    color: [1.0, 0.7, 0.3]
+    color_end: [1.0, 0.25, 0.05]
+    fade_out: 0.4
+    blend: additive
+    prewarm: steady

@@ -1,10 +1,11 @@
 """What producers add to while a frame compiles: candidate rows to cull and batch, and passes.
 
-A producer (``objects.py``, ``ground.py``; later the skybox, particles, shadow casters,
-insets) receives the :class:`FrameBuilder` and either adds rows (instances in world space:
+A producer (``objects.py``, ``ground.py``, ``skybox.py``, ``particles.py``; later insets)
+receives the :class:`FrameBuilder` and either adds rows (instances in world space:
 name, model matrix, bounding sphere, and the :class:`DrawKind` values that draw them: one
 per material group) before culling, or adds finished draw items, passes and targets after
-batching. ``batching.py`` culls and batches the rows; ``output.py`` builds the main and
+batching (``transparent`` items are drawn with the transparent rows, all sorted far to near).
+``batching.py`` culls and batches the rows; ``output.py`` builds the main and
 output passes around them.
 """
 
@@ -17,6 +18,7 @@ import numpy as np
 from ..assets.library import AssetLibrary
 from ..renderlist import (
     CameraData,
+    CulledObject,
     DrawItem,
     MaterialParams,
     MeshRef,
@@ -63,6 +65,9 @@ class FrameBuilder:
     boxes: list[np.ndarray] = field(default_factory=list)         # (k, 2, 3) world AABBs (min, max)
     shadows: list[ShadowMap] = field(default_factory=list)        # the shadow maps the main pass samples
     main_reads: list[str] = field(default_factory=list)           # targets the main pass samples
+    transparent: list[DrawItem] = field(default_factory=list)     # blended items sorted with the
+                                                                  # transparent rows (particles)
+    culled: list[CulledObject] = field(default_factory=list)      # what producers culled themselves
 
     def add_kind(self, kinds: tuple[DrawKind, ...]) -> int:
         """Register the draw kinds of one kind of row; returns its id for :meth:`add_rows`."""

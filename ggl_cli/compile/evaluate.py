@@ -6,10 +6,11 @@ pydantic object once per parsed scene and is memoised on it, so compiling many f
 scene does not walk the models again.
 
 ``evaluate(parsed, t)`` returns an :class:`Instant`: the resolved, time-independent
-description of the scene at one instant (camera, lights, materials, ground, skybox, fog and
-the object table's values). It is the one place where time enters compiling: today no value depends
-on ``t``; animation tracks and camera rigs only have to supply values here. Nothing reads a
-clock, so any frame can be compiled alone.
+description of the scene at one instant (camera, lights, materials, ground, skybox, fog,
+particle emitters and the object table's values). It is the one place where time enters
+compiling: today no value depends on ``t`` (particle systems are evaluated at ``Instant.time``
+by their producer); animation tracks and camera rigs only have to supply values here. Nothing
+reads a clock, so any frame can be compiled alone.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from itertools import chain
 
 import numpy as np
 
+from ..particles.emitter import Emitter, resolve
 from ..schema import models as m
 from ..schema.validate import ParsedScene
 
@@ -59,6 +61,7 @@ class Instant:
     objects: ObjectTable
     skybox: m.Skybox | None = None
     fog: m.Fog | None = None
+    particles: tuple[Emitter, ...] = ()
 
 
 def _flatten(objects) -> tuple[list[str], list[int], list]:
@@ -114,6 +117,14 @@ def collect(parsed: ParsedScene) -> ObjectTable:
     return table
 
 
+def emitters(parsed: ParsedScene) -> tuple[Emitter, ...]:
+    """The scene's particle systems with their presets resolved, once per parsed scene."""
+    out = parsed.memo.get("emitters")
+    if out is None:
+        out = parsed.memo["emitters"] = tuple(resolve(p, i) for i, p in enumerate(parsed.scene.particles or ()))
+    return out
+
+
 def frame_time(scene: m.Scene, frame: int) -> float:
     """The time of frame ``frame``: ``frame / fps`` (contract), 24 fps without ``animation``."""
     fps = scene.animation.fps if scene.animation else 24.0
@@ -126,5 +137,5 @@ def evaluate(parsed: ParsedScene, t: float, frame: int = 0) -> Instant:
     table = collect(parsed)
     return Instant(time=t, frame=frame, output=scene.output, camera=scene.camera, lights=tuple(scene.lights),
                    materials=scene.materials, ground=scene.ground, objects=table,
-                   skybox=scene.skybox, fog=scene.fog)
+                   skybox=scene.skybox, fog=scene.fog, particles=emitters(parsed))
 

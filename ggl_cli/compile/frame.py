@@ -2,7 +2,8 @@
 
 1. collect   the object tree as columns, once per parsed scene   (``evaluate.collect``)
 2. evaluate  the scene at time t: plain values for one instant   (``evaluate.evaluate``)
-3. produce   features add rows or passes: objects, ground, sky   (``objects``, ``ground``, ``skybox``)
+3. produce   features add rows or items: objects, ground, sky,   (``objects``, ``ground``, ``skybox``,
+             particles (their state at t, one numpy step)      ``particles``)
 4. cull      rows outside the camera frustum                     (``batching.cull``)
 5. batch     visible rows into sorted instanced draw items       (``batching.batch``)
 6. shadows   a depth pass per shadowed light (its casters culled  (``shadows.produce``)
@@ -18,14 +19,14 @@ from __future__ import annotations
 from ..assets.library import AssetLibrary
 from ..renderlist import RenderList
 from ..schema.validate import ParsedScene
-from . import batching, ground, objects, output, shadows, skybox
+from . import batching, ground, objects, output, particles, shadows, skybox
 from .builder import FrameBuilder
 from .camera import camera_data
 from .evaluate import evaluate, frame_time
 from .materials import Materials
 
 #: Features that add rows or passes, in order (rows keep this order when batched).
-PRODUCERS = (objects.produce, ground.produce, skybox.produce)
+PRODUCERS = (objects.produce, ground.produce, skybox.produce, particles.produce)
 
 
 def compile_frame(parsed: ParsedScene, library: AssetLibrary, frame: int = 0) -> RenderList:

@@ -41,6 +41,8 @@ def build(b: FrameBuilder, items: list[DrawItem], culled: tuple) -> RenderList:
     targets = [Target(MAIN, TargetDesc(out.width, out.height, color="rgba32f", depth="depth24", samples=out.samples)),
                Target(OUTPUT, TargetDesc(out.width, out.height, color="rgba8", depth=None))]
     opaque, transparent = batching.split(items)    # the producers' items (the sky) go between
+    if b.transparent:                              # particles: sorted with the transparent rows
+        transparent = sorted(transparent + b.transparent, key=lambda it: it.sort_key)
     all_items = (*opaque, *b.items, *transparent)
     main = Pass(name="main", target=MAIN, items=all_items,
                 data=PassData(camera=b.camera, lights=light_set(inst.lights), time=inst.time,
@@ -54,5 +56,5 @@ def build(b: FrameBuilder, items: list[DrawItem], culled: tuple) -> RenderList:
     textures = {k for it in all_items for t in it.textures for k in image_keys(t.source)}
     return RenderList(width=out.width, height=out.height, samples=out.samples, color_space=out.color_space,
                       passes=(*b.passes_before, main, encode), targets=(*b.targets, *targets), output=OUTPUT,
-                      culled=culled, time=inst.time, frame=inst.frame,
+                      culled=(*culled, *b.culled), time=inst.time, frame=inst.frame,
                       meshes=tuple(sorted(meshes)), textures=tuple(sorted(textures)))

@@ -261,7 +261,6 @@ class Executor:
                                 f"{item.names[0]!r} sets {', '.join(missing)}, which the program does not declare")
 
     def _draw_item(self, item: DrawItem, targets: dict[str, GpuTarget], held: list, stats: FrameStats) -> None:
-        import moderngl
         ctx = self.ctx
         res = self.resources
         if self.strict:
@@ -285,12 +284,7 @@ class Executor:
             _set(program, name, value)
 
         if item.mesh is None:                      # procedural: the vertex shader makes the vertices
-            vao = ctx.vertex_array(program, [])
-            try:
-                self.state.apply(item.state)
-                vao.render(moderngl.TRIANGLES, vertices=item.vertex_count)
-            finally:
-                vao.release()
+            self._draw_procedural(item, program, stats)
             return
 
         mesh_key = item.mesh.key
@@ -321,6 +315,39 @@ class Executor:
         stats.draws += 1
         stats.instances += item.instances
         stats.triangles += count * item.instances
+
+    def _draw_procedural(self, item: DrawItem, program, stats: FrameStats) -> None:
+        """``vertex_count`` vertices, once, or once per row of ``instance_data``."""
+        import moderngl
+        ctx = self.ctx
+        if item.instance_data is None:
+            vao = ctx.vertex_array(program, [])
+            try:
+                self.state.apply(item.state)
+                vao.render(moderngl.TRIANGLES, vertices=item.vertex_count)
+            finally:
+                vao.release()
+            return
+        rows = item.instance_data
+        if not len(rows):
+            return
+        if rows.shape[1] != sum(n for _, n in item.layout.instance):
+            raise RenderFailure(f"draw item {item.names[0]!r}: instance data of {rows.shape[1]} floats "
+                                f"per row does not match its layout {item.layout.instance}")
+        buf = ctx.buffer(np.ascontiguousarray(rows, np.float32))
+        vao = None
+        try:
+            ifmt, iattrs = _format(program, list(item.layout.instance))
+            vao = ctx.vertex_array(program, [(buf, ifmt + " /i", *iattrs)])
+            self.state.apply(item.state)
+            vao.render(moderngl.TRIANGLES, vertices=item.vertex_count, instances=len(rows))
+        finally:
+            if vao is not None:
+                vao.release()
+            buf.release()
+        stats.draws += 1
+        stats.instances += len(rows)
+        stats.triangles += item.vertex_count // 3 * len(rows)
 
     def _read(self, target: GpuTarget) -> np.ndarray:
         d = target.desc

@@ -3,7 +3,8 @@ must exist), ``Renderer.render`` (``RenderResult.asset_files``, ``--stats``), th
 (which files to watch, also for a scene that failed to validate) and the disk cache's
 dependency tracking (through each mesh's ``dependencies``).
 
-:func:`declared_files` lists what the scene text names (meshes, material textures, skybox images) with
+:func:`declared_files` lists what the scene text names (meshes, material textures, skybox images, particle
+sprites) with
 where it is named; it reads a validated scene or the raw YAML data alike, so a scene that
 failed validation still has its files watched. :func:`scene_files` adds what the loaded
 assets read in turn: each OBJ's MTL files and their textures.
@@ -82,6 +83,12 @@ def declared_files(scene: Any, base_dir: Path) -> list[SceneFile]:
         mesh = _get(obj, "mesh")
         if isinstance(mesh, str) and mesh.strip() and is_mesh_path(mesh):
             out.append(SceneFile(resolve_relative(base_dir, mesh), "mesh", loc + ("mesh",), mesh))
+    systems = _get(scene, "particles")
+    if isinstance(systems, (list, tuple)):
+        for i, system in enumerate(systems):
+            tex = _get(system, "texture")
+            if isinstance(tex, str) and tex.strip():
+                out.append(SceneFile(resolve_relative(base_dir, tex), "texture", ("particles", i, "texture"), tex))
     return out
 
 

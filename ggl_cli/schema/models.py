@@ -118,6 +118,9 @@ class Attenuation(Strict):
         return self
 
 
+Unit = Annotated[float, Field(ge=0, le=1, allow_inf_nan=False)]
+
+
 def _nonzero(v: Vec3) -> Vec3:
     if math.sqrt(sum(c * c for c in v)) < 1e-12:
         raise ValueError("direction must not be the zero vector")
@@ -285,9 +288,6 @@ class Skybox(Strict):
         return next(f for f in SKYBOX_FORMS if getattr(self, f) is not None)
 
 
-Unit = Annotated[float, Field(ge=0, le=1, allow_inf_nan=False)]
-
-
 class Fog(Strict):
     mode: Literal["linear", "exp", "exp2", "power"] = "linear"
     color: Color = (0.7, 0.7, 0.7)
@@ -317,11 +317,92 @@ class Fog(Strict):
         return v
 
 
+#: Most particles one system may keep alive (``count``), and all systems of a scene together.
+MAX_PARTICLES = 10_000_000
+PARTICLE_PRESETS = ("fireflies", "vortex")
+
+
+class PointShape(Strict):
+    type: Literal["point"]
+
+
+class BoxShape(Strict):
+    type: Literal["box"]
+    size: tuple[NonNeg, NonNeg, NonNeg] = Field((1.0, 1.0, 1.0), description="edge lengths, centred on position")
+
+
+class SphereShape(Strict):
+    type: Literal["sphere"]
+    radius: NonNeg = Field(0.5, description="particles start anywhere inside the ball")
+
+
+class RingShape(Strict):
+    type: Literal["ring"]
+    radius: NonNeg = Field(1.0, description="particles start on this circle about +Y through position")
+    arms: int = Field(0, ge=0, le=1000, description=(
+        "0: anywhere on the circle; N: at N evenly spaced points (particle k at point k mod N)"))
+
+
+EmitterShape = Annotated[PointShape | BoxShape | SphereShape | RingShape,
+                         Field(discriminator="type"), Tagged("emitter shape")]
+SpeedRange = Annotated[NonNeg | tuple[NonNeg, NonNeg],
+                       UnionHint("a number or a list [min, max] of numbers 0 or more")]
+Gravity = Annotated[Finite | Vec3, UnionHint("a number (pulls down along -Y) or an acceleration [x, y, z]")]
+
+
 class Particles(Strict):
-    preset: Literal["fireflies", "vortex"]
-    count: int = Field(200, ge=0, le=1_000_000)
-    seed: int = 0
+    """One particle system (CONTRACT.md, "Particles"). The emitter keys (``rate`` onwards)
+    default to ``None``: the preset's value, else the plain emitter's (``particles/presets.py``)."""
+
+    name: str | None = None
+    preset: Literal["fireflies", "vortex"] | None = None
+    count: int = Field(200, ge=1, le=MAX_PARTICLES, description="at most this many alive at once")
+    seed: int = Field(0, ge=0, lt=2 ** 64, description="same seed, same frame -> same image")
     position: Vec3 = (0.0, 0.0, 0.0)
+    rate: PosFloat | None = Field(None, description="particles born per second; default count / lifetime")
+    lifetime: PosFloat | None = Field(None, description="seconds each particle lives")
+    speed: SpeedRange | None = Field(None, description="start speed, units per second: a number or [min, max]")
+    spread: float | None = Field(None, ge=0, le=180, allow_inf_nan=False, description=(
+        "half-angle in degrees of the cone of start directions about direction; 180: every way"))
+    direction: Direction | None = Field(None, description="axis of the cone of start directions")
+    gravity: Gravity | None = Field(None, description="acceleration: a number pulls down along -Y")
+    shape: EmitterShape | None = Field(None, description=(
+        "where particles start: point, box, sphere or ring (a name alone: its defaults)"))
+    swirl: Finite | None = Field(None, description=(
+        "degrees per second each particle turns about the +Y axis through position (right-handed)"))
+    jitter: NonNeg | None = Field(None, description="amplitude of a smooth sideways (X, Z) wobble, units")
+    jitter_frequency: PosFloat | None = Field(None, description="wobbles per second")
+    size: NonNeg | None = Field(None, description="edge of the camera-facing square at birth, units")
+    size_end: NonNeg | None = Field(None, description="its edge at the end of life (default: size)")
+    color: Color | None = None
+    color_end: Color | None = Field(None, description="colour at the end of life (default: color)")
+    opacity: Unit | None = None
+    fade_in: Unit | None = Field(None, description="fraction of the lifetime over which opacity ramps up from 0")
+    fade_out: Unit | None = Field(None, description="fraction of the lifetime over which it ramps down to 0")
+    blend: Literal["additive", "alpha"] | None = Field(None, description=(
+        "additive: light adds up, no sorting; alpha: sorted far to near, blended over what is behind"))
+    texture: str | None = Field(None, description="sprite image (its alpha is used); default a soft round dot")
+    prewarm: NonNeg | Literal["steady"] | None = Field(None, description=(
+        "seconds the system has run at time 0; steady: long enough to be in its steady state"))
+
+    @field_validator("shape", mode="before")
+    @classmethod
+    def _shape_shorthand(cls, v: Any) -> Any:
+        return {"type": v} if isinstance(v, str) else v     # shape: sphere = {type: sphere}
+
+    @field_validator("speed")
+    @classmethod
+    def _speed(cls, v):
+        if isinstance(v, tuple) and v[0] > v[1]:
+            raise ValueError(f"speed [min, max]: min ({v[0]}) must not be greater than max ({v[1]})")
+        return v
+
+    @field_validator("texture")
+    @classmethod
+    def _texture(cls, v: str | None) -> str | None:
+        if v is not None and not v.strip():
+            raise ValueError("texture must not be empty")
+        return v
 
 
 class Animation(Strict):
@@ -361,4 +442,4 @@ class Scene(Strict):
     model_config = ConfigDict(extra="forbid", frozen=True, title="ggl scene")
 
 
-NOT_SUPPORTED_YET = ("particles", "animation")
+NOT_SUPPORTED_YET = ("animation",)

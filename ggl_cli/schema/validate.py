@@ -1,7 +1,8 @@
 """Validate scene data against the models; collect every error with its ``file:line:col``.
 
 All errors are collected (pydantic's, mapped to their YAML position by :mod:`.error_map`,
-and the cross-reference checks: material names, unique object names, light and shadow limits, meshes
+and the cross-reference checks: material names, unique object and particle-system names, light,
+shadow and particle limits, meshes
 and textures on disk, features not supported yet) and raised together as one
 :class:`SceneError`.
 """
@@ -122,6 +123,19 @@ def _semantic_diagnostics(scene: m.Scene, marks: Marks, path: Path) -> list[Diag
             from .error_map import suggest
             add(loc + ("mesh",), f"unknown built-in mesh '{obj.mesh}'{suggest(obj.mesh, m.BUILTIN_MESHES)}: "
                 f"use one of {', '.join(m.BUILTIN_MESHES)} or a path to an .obj file")
+    systems = scene.particles or []
+    total = 0
+    for i, p in enumerate(systems):
+        total += p.count
+        if p.name is not None:
+            if p.name in names:
+                add(("particles", i, "name"),
+                    f"duplicate name '{p.name}' (first used at {dotted_path(names[p.name])})")
+            else:
+                names[p.name] = ("particles", i)
+    if total > m.MAX_PARTICLES:
+        add(("particles",), f"too many particles: the systems' counts add up to {total:,} "
+            f"(at most {m.MAX_PARTICLES:,} in one scene)", prefer_key=True)
     return diags
 
 
