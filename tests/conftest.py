@@ -81,6 +81,29 @@ def assert_matches_golden(config, renderer, scene: Path, pixels: np.ndarray, nam
     return c
 
 
+@pytest.fixture(scope="module")
+def browser():
+    """Headless Chromium (Debian's, through Playwright) for a test module."""
+    executable = chromium()
+    from playwright.sync_api import sync_playwright
+    with sync_playwright() as p:
+        b = p.chromium.launch(executable_path=executable, headless=True, args=CHROMIUM_ARGS)
+        yield b
+        b.close()
+
+
+@pytest.fixture
+def page(browser):
+    """A 900x700 page that collects console errors and page errors in ``page.console_errors``."""
+    ctx = browser.new_context(viewport={"width": 900, "height": 700})
+    pg = ctx.new_page()
+    pg.console_errors = []
+    pg.on("console", lambda m: pg.console_errors.append(m.text) if m.type == "error" else None)
+    pg.on("pageerror", lambda e: pg.console_errors.append(str(e)))
+    yield pg
+    ctx.close()
+
+
 @pytest.fixture
 def xvfb_display():
     """A virtual X display (Xvfb) for the test: its name, e.g. ``:91``."""

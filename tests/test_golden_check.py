@@ -15,9 +15,9 @@ from ggl_cli.golden.check import (
     UPDATE_ALWAYS,
     check_golden,
     failure_paths,
-    frame_name,
     golden_file,
     safe_name,
+    sequence_frame_name,
     write_failure_files,
 )
 from ggl_cli.golden.compare import BLOB_CORE_COLOR, MASK_COLOR, Tolerance, compare_images, load_png
@@ -41,8 +41,8 @@ def broken(img: np.ndarray) -> np.ndarray:
 
 def test_names_goldens_and_failure_files(tmp_path):
     assert golden_file(tmp_path, "ball") == tmp_path / "ball.png"
-    assert frame_name("orbit", 3) == "orbit/frame_0003"
-    assert golden_file(tmp_path, frame_name("orbit", 3)) == tmp_path / "orbit" / "frame_0003.png"
+    assert golden_file(tmp_path, sequence_frame_name("orbit", 3)) == tmp_path / "orbit.frame_0003.png"
+    assert golden_file(tmp_path, "orbit/frame_0003") == tmp_path / "orbit" / "frame_0003.png"
     assert failure_paths(tmp_path, "orbit/frame_0003") == {
         k: tmp_path / "orbit" / f"frame_0003.{k}.png" for k in ("new", "diff", "mask")}
     assert FAILURE_KINDS == ("new", "diff", "mask")
@@ -151,7 +151,7 @@ def _files(folder: Path) -> set[str]:
     return {p.relative_to(folder).as_posix() for p in folder.rglob("*.png")}
 
 
-@pytest.mark.parametrize("name", ["ball", frame_name("orbit", 3)])
+@pytest.mark.parametrize("name", ["ball", "suite/orbit.frame_0003"])
 def test_the_three_users_write_the_same_failure_files(tmp_path, renderer, name):
     """One failing image, checked by ``ggl test``'s path (judge_image, then the report it
     writes), by the ``ggl_golden`` fixture and by the project's own golden tests: the same

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 from conftest import assert_matches_golden
 
 from ggl_cli.golden.compare import Tolerance, compare_images
@@ -21,10 +22,26 @@ ROOT = Path(__file__).resolve().parents[1]
 SCENES = sorted((ROOT / "scenes").glob("*.yaml"))
 
 
-@pytest.mark.parametrize("scene", SCENES, ids=lambda p: p.stem)
-def test_scene_matches_golden(scene, renderer, request):
-    result = renderer.render(scene)
-    assert_matches_golden(request.config, renderer, scene, result.pixels, scene.stem)
+def _cases() -> list:
+    """Each still scene once; each frame an animated scene's ``test.frames`` lists (default
+    [0]), named like ``ggl test`` names them (``<stem>.frame_0012``)."""
+    out = []
+    for path in SCENES:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+        if "animation" not in data:
+            out.append(pytest.param(path, None, id=path.stem))
+        else:
+            out.extend(pytest.param(path, k, id=f"{path.stem}.frame{k}")
+                       for k in (data.get("test") or {}).get("frames", [0]))
+    return out
+
+
+@pytest.mark.parametrize("scene, frame", _cases())
+def test_scene_matches_golden(scene, frame, renderer, request):
+    from ggl_cli.golden.check import sequence_frame_name
+    result = renderer.render(scene, frame=frame or 0)
+    name = scene.stem if frame is None else sequence_frame_name(scene.stem, frame)
+    assert_matches_golden(request.config, renderer, scene, result.pixels, name)
 
 
 def test_golden_rule_catches_a_small_change(renderer, tmp_path):

@@ -12,7 +12,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import CHROMIUM_ARGS, chromium
 from conftest import watch_scene_text as scene_text
 
 from ggl_cli.watch.session import WatchSession
@@ -23,27 +22,6 @@ BROKEN_YAML = scene_text().replace("  m: {diffuse", "  m: diffuse: {diffuse")   
 BROKEN_LINE = 7
 
 WAIT_MS = 20_000
-
-
-@pytest.fixture(scope="module")
-def browser():
-    executable = chromium()
-    from playwright.sync_api import sync_playwright
-    with sync_playwright() as p:
-        b = p.chromium.launch(executable_path=executable, headless=True, args=CHROMIUM_ARGS)
-        yield b
-        b.close()
-
-
-@pytest.fixture
-def page(browser):
-    ctx = browser.new_context(viewport={"width": 900, "height": 700})
-    pg = ctx.new_page()
-    pg.console_errors = []
-    pg.on("console", lambda m: pg.console_errors.append(m.text) if m.type == "error" else None)
-    pg.on("pageerror", lambda e: pg.console_errors.append(str(e)))
-    yield pg
-    ctx.close()
 
 
 @pytest.fixture

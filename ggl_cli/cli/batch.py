@@ -1,4 +1,5 @@
-"""Batch rendering (``ggl render a.yaml b.yaml --out-dir DIR --jobs N``): scenes to DIR/<stem>.png.
+"""Batch rendering (``ggl render a.yaml b.yaml --out-dir DIR --jobs N``): scenes to DIR/<stem>.png,
+an animated scene to the folder DIR/<stem>/ of its frames (rendered whole by one worker).
 
 With ``--jobs 1`` the scenes render in this process with one warm renderer. With N > 1 they
 render in N *spawned* worker processes (never forked: a GL context must not be shared across
@@ -56,12 +57,33 @@ def _release_worker() -> None:
         r.release()
 
 
+def _render_sequence(renderer, scene: str) -> Outcome | None:
+    """An animated scene: every frame into DIR/<stem>/ (None for a still scene)."""
+    from ..pipeline import load_scene
+    from ..sequence.plan import plan_output
+    from ..sequence.run import Options, run_sequence
+    parsed = load_scene(scene)
+    if parsed.scene.animation is None:
+        return None
+    folder = Path(_WORKER["out_dir"]) / Path(scene).stem
+    plan = plan_output(parsed.scene, parsed.path, str(folder) + "/")
+    opts = Options(progress="quiet", interrupt_as_error=False, print_warnings=False)
+    outcome = run_sequence(parsed, plan, opts, renderer=renderer)
+    if _WORKER["stats"] and outcome.first is not None:
+        from .render_one import print_stats
+        print_stats(outcome.first)
+    return (scene, 0, f"{folder}/ ({outcome.written} frames)", list(outcome.warnings))
+
+
 def _render_scene(scene: str) -> Outcome:
     """Render one scene with this process's renderer; never raises for a scene's problem."""
     from .render_one import render_one_to
     renderer = _WORKER["renderer"]
     target = Path(_WORKER["out_dir"]) / (Path(scene).stem + ".png")
     try:
+        sequence = _render_sequence(renderer, scene)
+        if sequence is not None:
+            return sequence
         warnings = render_one_to(renderer, Path(scene), target, _WORKER["stats"])
         return (scene, 0, str(target), [w.format() for w in warnings])
     except GglError as exc:
@@ -119,16 +141,20 @@ def render_batch(names: list[str], out_dir: str, jobs: int, stats: bool, strict:
 
 
 def _sweep_temp_files(out_dir: Path, scenes: list[Path]) -> None:
-    """Remove temp files a killed worker left behind (``.<stem>.png.*.tmp``, see writers.atomic)."""
+    """Remove temp files a killed worker left behind (``.<stem>.png.*.tmp``, see writers.atomic,
+    and the frames' in ``<stem>/``)."""
+    from ..sequence.folder import sweep_temp_files
     for s in scenes:
         for tmp in out_dir.glob(f".{s.stem}.png.*.tmp"):
             try:
                 tmp.unlink()
             except OSError:
                 pass
+        sweep_temp_files(out_dir / s.stem)
 
 
-def run_batch(scenes: list[Path], out_dir: Path, jobs: int, stats: bool, strict: bool, use_cache: bool) -> int:
+def run_batch(scenes: list[Path], out_dir: Path, jobs: int, stats: bool, strict: bool, use_cache: bool,
+              quiet: bool = False) -> int:
     stems: dict[str, Path] = {}
     for s in scenes:
         if s.stem in stems:
@@ -154,9 +180,10 @@ def run_batch(scenes: list[Path], out_dir: Path, jobs: int, stats: bool, strict:
     if created and failed == len(results) and not any(out_dir.iterdir()):
         out_dir.rmdir()                  # nothing rendered: leave nothing behind
     workers = max(1, min(jobs, len(names)))
-    typer.echo(f"rendered {len(results) - failed} of {len(results)} scenes into {out_dir}"
-               + (f"; {failed} failed" if failed else "")
-               + f" ({seconds:.1f} s, {workers} worker{'s' if workers > 1 else ''})", err=True)
+    if not quiet or failed:
+        typer.echo(f"rendered {len(results) - failed} of {len(results)} scenes into {out_dir}"
+                   + (f"; {failed} failed" if failed else "")
+                   + f" ({seconds:.1f} s, {workers} worker{'s' if workers > 1 else ''})", err=True)
     if not failed:
         return 0
     if worst == 3:

@@ -1,6 +1,7 @@
 """The ``ggl`` executable's entry point, with a fast path for the command CI runs most.
 
-``ggl render SCENE [-o OUT] [--stats] [--strict] [--no-cache] [--debug]`` is recognised here
+``ggl render SCENE [-o OUT] [--frame K] [--frames A:B] [--resume] [--quiet] [--stats] [--strict]
+[--no-cache] [--debug]`` (a still or a sequence: :func:`.render_cmd.run_render` decides) is recognised here
 by a small parser and run without loading typer (whose import and option coercion cost more
 than a tenth of a second per process). Anything else (other commands, ``--help``, a batch,
 an option this parser does not know, a spelling it is unsure of) goes to the full typer app
@@ -14,10 +15,26 @@ import sys
 from pathlib import Path
 
 _FLAGS = {"--stats": "stats", "--strict": "strict", "--no-cache": "no_cache", "--debug": "debug"}
+#: Flags and value options of sequences: in the options only when given (see parse_fast_render).
+_EXTRA_FLAGS = {"--quiet": "quiet", "-q": "quiet", "--resume": "resume"}
+_VALUES = {"-o": "output", "--output": "output", "--frame": "frame", "--frames": "frames"}
+
+
+def _value_ok(name: str, value: str | None) -> bool:
+    """A value this parser passes on exactly as typer would; anything else goes to typer."""
+    if value is None or value == "" or value.startswith("-"):
+        return False
+    if name == "frame":
+        return value.isascii() and value.isdigit()      # typer: an int, min 0
+    return True
 
 
 def parse_fast_render(argv: list[str]) -> dict | None:
-    """The options of a plain one-scene ``ggl render``, or None when typer should parse ``argv``."""
+    """The options of a plain one-scene ``ggl render``, or None when typer should parse ``argv``.
+
+    Always present: ``scene``, ``output`` and the four flags of :data:`_FLAGS`. The sequence
+    options (``quiet``, ``resume``, ``frame``, ``frames``) are present only when given.
+    ``--jobs`` always goes to typer (a run of several processes gains nothing here)."""
     args = list(argv)
     opts: dict = {"stats": False, "strict": False, "no_cache": False, "debug": False, "output": None, "scene": None}
     if args[:1] == ["--debug"]:                  # ggl --debug render ...
@@ -28,15 +45,19 @@ def parse_fast_render(argv: list[str]) -> dict | None:
     i = 1
     while i < len(args):
         a = args[i]
+        key = a.split("=", 1)[0] if a.startswith("--") else a
         if a in _FLAGS:
             opts[_FLAGS[a]] = True
-        elif a in ("-o", "--output") or a.startswith("--output="):
+        elif a in _EXTRA_FLAGS:
+            opts[_EXTRA_FLAGS[a]] = True
+        elif key in _VALUES and (a == key or key.startswith("--")):
+            name = _VALUES[key]
             value = a.split("=", 1)[1] if "=" in a else (args[i + 1] if i + 1 < len(args) else None)
             if "=" not in a:
                 i += 1
-            if value is None or value == "" or value.startswith("-") or opts["output"] is not None:
+            if not _value_ok(name, value) or opts.get(name) is not None:
                 return None
-            opts["output"] = value
+            opts[name] = int(value) if name == "frame" else value  # type: ignore[arg-type]
         elif a.startswith("-") or opts["scene"] is not None:
             return None                          # --help, --out-dir, -j, --, several scenes: typer
         else:
@@ -51,9 +72,9 @@ def _fast_render(opts: dict) -> int:
         set_debug(True)
     try:
         from .render_cmd import run_render
-        output = Path(opts["output"]) if opts["output"] is not None else None
-        return run_render([Path(opts["scene"])], output, None, 1, opts["stats"], opts["strict"],
-                          not opts["no_cache"])
+        return run_render([Path(opts["scene"])], opts["output"], None, 1, opts["stats"], opts["strict"],
+                          not opts["no_cache"], frame=opts.get("frame"), frames=opts.get("frames"),
+                          resume=opts.get("resume", False), quiet=opts.get("quiet", False))
     except (KeyboardInterrupt, SystemExit):
         raise
     except Exception as exc:

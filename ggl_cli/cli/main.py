@@ -30,24 +30,38 @@ def _root(debug: bool = typer.Option(False, "--debug", help="show tracebacks for
 @app.command()
 def render(
     scenes: list[Path] = typer.Argument(..., help="scene files (several with --out-dir)"),
-    output: Path | None = typer.Option(None, "-o", "--output", help="output image (.png or .jpg)"),
-    out_dir: Path | None = typer.Option(None, "--out-dir", help="batch: write DIR/<scene-stem>.png"),
-    jobs: int = typer.Option(1, "--jobs", "-j", min=1, max=64, help="batch worker processes"),
+    output: str | None = typer.Option(
+        None, "-o", "--output", help="output: a still (.png, .jpg); for an animated scene a folder of "
+        "frames (DIR/), .mp4, .webm or .gif [default: <scene-stem>.png, or <scene-stem>/ when animated]"),
+    out_dir: Path | None = typer.Option(None, "--out-dir", help="batch: write DIR/<scene-stem>.png "
+                                        "(DIR/<scene-stem>/ for an animated scene)"),
+    jobs: int = typer.Option(1, "--jobs", "-j", min=1, max=64,
+                             help="worker processes: the scenes of a batch, or the frames of a sequence"),
+    frame: int | None = typer.Option(None, "--frame", min=0, help="animated scene: the frame of a still "
+                                     "(default 0)"),
+    frames: str | None = typer.Option(None, "--frames", metavar="A:B",
+                                      help="sequence: render frames A to B-1 (also A: and :B)"),
+    resume: bool = typer.Option(False, "--resume", help="sequence into DIR/: skip the frames already complete"),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="print only warnings and errors"),
     stats: bool = typer.Option(False, "--stats", help="print uploads, reuse, culling and draw counts"),
     strict: bool = typer.Option(False, "--strict", help="treat asset warnings as errors"),
     no_cache: bool = typer.Option(False, "--no-cache", help="bypass the on-disk mesh cache"),
     debug: bool = typer.Option(False, "--debug", help="show tracebacks for errors"),
 ) -> None:
-    """Render SCENE.yaml to a PNG (or several scenes into --out-dir)."""
+    """Render SCENE.yaml to a PNG, an animated scene to frames or a video (or several scenes into --out-dir)."""
     from .render_cmd import run_render
     if debug:                     # `ggl --debug render` or `ggl render --debug`
         set_debug(True)
     try:
-        code = run_render(scenes, output, out_dir, jobs, stats, strict, not no_cache)
+        code = run_render(scenes, output, out_dir, jobs, stats, strict, not no_cache,
+                          frame=frame, frames=frames, resume=resume, quiet=quiet)
     except GglError as exc:
         raise fail(exc) from None
     except typer.Exit:
         raise
+    except KeyboardInterrupt:
+        typer.echo("interrupted", err=True)
+        raise typer.Exit(130) from None
     except Exception as exc:
         raise fail(exc) from None
     raise typer.Exit(code)

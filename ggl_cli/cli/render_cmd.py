@@ -1,8 +1,11 @@
-"""``ggl render``: one scene to one image, or a batch into --out-dir (optionally in parallel).
+"""``ggl render``: one scene to one image or, for an animated scene, to a sequence (a folder of
+frames, an MP4, a WebM or a GIF); or a batch into --out-dir (optionally in parallel).
 
 Owns the checks of render's options and output, and the single-scene run (warnings,
-``--stats`` with the disk cache's line). The render-and-write itself is
-:mod:`.render_one`'s (shared with the batch workers of :mod:`.batch`).
+``--stats`` with the disk cache's line). The render-and-write of a still is
+:mod:`.render_one`'s (shared with the batch workers of :mod:`.batch`); a sequence's is
+:mod:`ggl_cli.sequence`'s, which decides from the scene and ``-o`` what is written
+(:func:`ggl_cli.sequence.plan.plan_output`).
 """
 
 from __future__ import annotations
@@ -25,33 +28,67 @@ def _disk_stats_line(renderer) -> str | None:
             f"({lib.disk_cache.root})")
 
 
-def run_render(scenes: list[Path], output: Path | None, out_dir: Path | None, jobs: int, stats: bool,
-               strict: bool, use_cache: bool) -> int:
+def run_render(scenes: list[Path], output: str | Path | None, out_dir: Path | None, jobs: int, stats: bool,
+               strict: bool, use_cache: bool, frame: int | None = None, frames: str | None = None,
+               resume: bool = False, quiet: bool = False) -> int:
+    from ..sequence.plan import check_suffix, is_still_output, plan_output
     from ..writers.image import check_output_path
     if len(scenes) > 1 and out_dir is None:
         raise OptionError("several scenes need --out-dir DIR")
     if out_dir is not None and output is not None:
         raise OptionError("use either -o/--output or --out-dir, not both")
     if out_dir is not None:
+        if frame is not None or frames is not None or resume:
+            raise OptionError("--frame, --frames and --resume apply to one scene with -o; a batch "
+                              "(--out-dir) renders each animated scene whole, into DIR/<scene-stem>/")
         if out_dir.exists() and not out_dir.is_dir():
             raise OptionError(f"{out_dir}: --out-dir is not a directory")
         from .batch import run_batch
-        return run_batch(scenes, out_dir, jobs, stats, strict, use_cache)
+        return run_batch(scenes, out_dir, jobs, stats, strict, use_cache, quiet=quiet)
     scene = scenes[0]
-    target = output if output is not None else Path(scene).with_suffix(".png").name
-    target = Path(target)
-    check_output_path(target)
+    text = None if output is None else str(output)
+    if text is not None and is_still_output(text):
+        check_output_path(Path(text))        # before the scene is read, as ever
+    else:
+        check_suffix(text)
     from ..pipeline import Renderer, load_scene
     parsed = load_scene(scene)       # validate before creating a GL context
+    plan = plan_output(parsed.scene, parsed.path, text, frame=frame, frames=frames, resume=resume)
+    if plan.is_sequence:
+        return _run_sequence(parsed, plan, jobs, stats, strict, use_cache, quiet)
+    target = plan.target
+    if plan.create_folder:
+        target.parent.mkdir()
+    check_output_path(target)
     with Renderer(strict=strict, use_cache=use_cache) as renderer:
-        result = render_to(renderer, parsed, target)
+        result = render_to(renderer, parsed, target, frame=plan.frames[0])
         print_warnings(result.warnings)
         if stats:
             print_stats(result)
             line = _disk_stats_line(renderer)
             if line:
                 echo(line)
-    echo(f"wrote {target}")
+    if not quiet:
+        echo(f"wrote {target}")
+    return 0
+
+
+def _run_sequence(parsed, plan, jobs: int, stats: bool, strict: bool, use_cache: bool, quiet: bool) -> int:
+    from ..sequence.run import Options, run_sequence
+    outcome = run_sequence(parsed, plan, Options(jobs=jobs, strict=strict, use_cache=use_cache, quiet=quiet))
+    if stats:
+        if outcome.first is not None:
+            echo("first frame rendered:")
+            print_stats(outcome.first)
+        n = max(outcome.written, 1)
+        line = (f"sequence   {outcome.written} frames in {outcome.seconds:.2f} s "
+                f"({outcome.written / max(outcome.seconds, 1e-9):.1f} fps)")
+        if outcome.render_seconds:
+            line += (f"; render {outcome.render_seconds:.2f} s ({outcome.render_seconds / n * 1000:.0f} ms a frame), "
+                     f"encode+write {outcome.encode_seconds:.2f} s in writer threads (overlapped)")
+        echo(line)
+    if not quiet:
+        echo(outcome.summary)
     return 0
 
 

@@ -58,12 +58,23 @@ def print_stats(result) -> None:
         echo(ln)
 
 
-def render_to(renderer, scene, target: Path):
-    """Render ``scene`` (a path or a parsed scene) and write it to ``target`` with its metadata."""
+def render_to(renderer, scene, target: Path, frame: int = 0):
+    """Render frame ``frame`` of ``scene`` (a path or a parsed scene) and write it to ``target``
+    with its metadata. A PNG still of an animated scene is written as the frames of a sequence
+    are (its frame number recorded, the frames' zlib level), so ``--frame K -o x.png`` has the
+    bytes of the sequence's frame K."""
     from ..pipeline import output_metadata
     from ..writers.image import write_image
-    result = renderer.render(scene)
-    write_image(target, result.pixels, output_metadata(renderer, result.scene.path))
+    result = renderer.render(scene, frame=frame)
+    meta = output_metadata(renderer, result.scene.path)
+    if result.scene.scene.animation is not None and target.suffix.lower() == ".png":
+        from ..sequence.folder import encode_frame
+        from ..writers.atomic import write_bytes_atomic
+        from ..writers.image import check_output_path
+        check_output_path(target)
+        write_bytes_atomic(target, encode_frame(result.pixels, meta, frame))
+    else:
+        write_image(target, result.pixels, meta)
     return result
 
 

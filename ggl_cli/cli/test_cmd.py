@@ -2,8 +2,10 @@
 the work is :mod:`ggl_cli.golden.runner`'s.
 
 Exit codes: 0 every scene passed (or its golden was updated), 1 a scene differs or has no
-golden, 2 bad input (a scene or golden that cannot be read, a bad option), 3 no usable
-OpenGL. Scene errors do not stop the run; the highest code wins at the end.
+golden, 2 bad input (a scene or golden that cannot be read, a bad option, a ``test.frames``
+entry outside the clip), 3 no usable OpenGL. Scene errors do not stop the run; the highest
+code wins at the end. An animated scene is one line per chosen frame
+(``scenes/spin.yaml [frame 12]``), its goldens ``DIR/<stem>.frame_0012.png``.
 """
 
 from __future__ import annotations
@@ -18,12 +20,13 @@ _LABEL = {"pass": "pass", "fail": "FAIL", "missing": "MISSING", "updated": "upda
 def _print_run(run) -> None:
     for r in run.results:
         label = _LABEL[r.status]
+        what = f"{r.scene}" if r.frame is None else f"{r.scene} [frame {r.frame}]"
         if r.status == "error":
-            typer.echo(f"{label:<8} {r.scene}")
+            typer.echo(f"{label:<8} {what}")
             for line in r.summary().splitlines():
                 typer.echo(f"  {line}")
             continue
-        typer.echo(f"{label:<8} {r.scene}: {r.summary()}")
+        typer.echo(f"{label:<8} {what}: {r.summary()}")
     mism = run.renderer_warnings()
     if mism:
         typer.echo(f"warning: {len(mism)} golden(s) were made with a different GL implementation "
@@ -35,12 +38,16 @@ def _print_run(run) -> None:
             typer.echo(f"  ... and {len(mism) - 10} more", err=True)
     c = run.counts()
     parts = [f"{c[s]} {s}" for s in ("pass", "fail", "missing", "updated", "error") if c[s]]
-    typer.echo(f"{c['total']} scene(s): {', '.join(parts)} ({run.renderer}, {run.seconds:.1f} s)")
+    scenes = len({r.scene for r in run.results})
+    what = (f"{c['total']} scene(s)" if all(r.frame is None for r in run.results)
+            else f"{c['total']} image(s) of {scenes} scene(s)")      # frames of animated scenes
+    typer.echo(f"{what}: {', '.join(parts)} ({run.renderer}, {run.seconds:.1f} s)")
 
 
 def test(
     scenes: list[Path] = typer.Argument(..., help="scene files, or directories of *.yaml scenes"),
-    goldens: Path = typer.Option(..., "--goldens", "-g", help="folder of golden PNGs (DIR/<scene-stem>.png)"),
+    goldens: Path = typer.Option(..., "--goldens", "-g", help="folder of golden PNGs (DIR/<scene-stem>.png; "
+                                 "DIR/<scene-stem>.frame_0012.png for frame 12 of an animated scene)"),
     update: bool = typer.Option(False, "--update",
                                 help="write missing and failing goldens (passing ones are left alone)"),
     threshold: int | None = typer.Option(None, "--threshold", min=0, max=255,

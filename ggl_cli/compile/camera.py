@@ -10,6 +10,8 @@ from . import transforms as tf
 
 
 def camera_data(cam: m.Camera, width: int, height: int) -> CameraData:
+    if cam.position is None:      # a rig or frame places it before a camera is compiled
+        raise ValueError("camera without a position: its rig or frame was not applied")
     aspect = width / height
     view = tf.look_at(cam.position, cam.target, cam.up)
     if cam.type == "perspective":

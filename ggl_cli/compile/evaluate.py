@@ -8,20 +8,23 @@ scene does not walk the models again.
 ``evaluate(parsed, t)`` returns an :class:`Instant`: the resolved, time-independent
 description of the scene at one instant (camera, lights, materials, ground, skybox, fog,
 particle emitters and the object table's values). It is the one place where time enters
-compiling: today no value depends on ``t`` (particle systems are evaluated at ``Instant.time``
-by their producer); animation tracks and camera rigs only have to supply values here. Nothing
-reads a clock, so any frame can be compiled alone.
+compiling: animation tracks are sampled at ``t`` and the camera's rig placed (particle systems
+are evaluated at ``Instant.time`` by their producer). Nothing reads a clock, so any frame can
+be compiled alone.
 """
 
 from __future__ import annotations
 
 import operator
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from itertools import chain
+from typing import Any
 
 import numpy as np
 
+from ..motion import rigs
+from ..motion import tracks as tr
 from ..particles.emitter import Emitter, resolve
 from ..schema import models as m
 from ..schema.validate import ParsedScene
@@ -131,11 +134,100 @@ def frame_time(scene: m.Scene, frame: int) -> float:
     return frame / fps
 
 
+def tracks_of(parsed: ParsedScene) -> tuple[tr.Compiled, ...]:
+    """The scene's animation tracks as arrays, once per parsed scene."""
+    out = parsed.memo.get("tracks")
+    if out is None:
+        out = parsed.memo["tracks"] = tr.compile_tracks(parsed.scene)
+    return out
+
+
+def frame_count(scene: m.Scene) -> int:
+    """Frames in the scene's clip (1 for a still)."""
+    return scene.animation.frame_count if scene.animation else 1
+
+
+def _vec(v: np.ndarray) -> tuple[float, float, float]:
+    return (float(v[0]), float(v[1]), float(v[2]))
+
+
+def _value(track: tr.Compiled, v: np.ndarray):
+    return float(v[0]) if track.scalar else _vec(v)
+
+
+def _apply_objects(table: ObjectTable, tracks: list[tuple[tr.Compiled, np.ndarray]]) -> ObjectTable:
+    arrays = {"position": table.position.copy(), "rotation": table.rotation.copy(), "scale": table.scale.copy()}
+    index = {n: i for i, n in enumerate(table.names)}
+    for track, v in tracks:
+        arrays[track.target.key][index[track.target.name]] = v
+    for a in arrays.values():
+        a.setflags(write=False)
+    return replace(table, **arrays)
+
+
+def _apply_emitter(e: Emitter, key: str, v: np.ndarray, scalar: bool) -> Emitter:
+    if key == "speed":
+        return replace(e, speed=(float(v[0]), float(v[0])))
+    if key == "direction":
+        return replace(e, direction=_vec(v / np.linalg.norm(v)))
+    if key == "gravity":
+        return replace(e, gravity=_vec(v))
+    value: Any = float(v[0]) if scalar else _vec(v)
+    update: dict[str, Any] = {key: value}
+    follows = {"color": "color_end", "size": "size_end"}.get(key)
+    if follows is not None and getattr(e, follows) == getattr(e, key):     # the end value defaults to it
+        update[follows] = value
+    return replace(e, **update)
+
+
+def _fix_cones(light):
+    """An animated spot whose inner cone reached its outer cone keeps a sliver of falloff."""
+    if light.type == "spot" and light.inner_cone >= light.outer_cone:
+        return light.model_copy(update={"inner_cone": max(0.0, light.outer_cone - 1e-3)})
+    return light
+
+
 def evaluate(parsed: ParsedScene, t: float, frame: int = 0) -> Instant:
-    """The scene at time ``t`` (seconds)."""
+    """The scene at time ``t`` (seconds): the scene's values with every track sampled at ``t``
+    (``motion/tracks.py``) and the camera's rig applied (``motion/rigs.py``)."""
     scene = parsed.scene
     table = collect(parsed)
-    return Instant(time=t, frame=frame, output=scene.output, camera=scene.camera, lights=tuple(scene.lights),
-                   materials=scene.materials, ground=scene.ground, objects=table,
-                   skybox=scene.skybox, fog=scene.fog, particles=emitters(parsed))
-
+    camera, lights, materials = scene.camera, tuple(scene.lights), scene.materials
+    systems = emitters(parsed)
+    tracks = tracks_of(parsed)
+    if tracks:
+        by_kind: dict[str, list[tuple[tr.Compiled, np.ndarray]]] = {}
+        for track in tracks:
+            by_kind.setdefault(track.target.kind, []).append((track, tr.sample(track, t)))
+        if "objects" in by_kind:
+            table = _apply_objects(table, by_kind["objects"])
+        cam_update = {track.target.key: _value(track, v) for track, v in by_kind.get("camera", ())}
+        rig_update = {track.target.key: _value(track, v) for track, v in by_kind.get("rig", ())}
+        if rig_update and camera.rig is not None:
+            cam_update["rig"] = camera.rig.model_copy(update=rig_update)
+        if cam_update:
+            camera = camera.model_copy(update=cam_update)
+        if "lights" in by_kind:
+            named = {lt.name: i for i, lt in enumerate(lights) if lt.name is not None}
+            lights_list = list(lights)
+            for track, v in by_kind["lights"]:
+                i = named[track.target.name]
+                lights_list[i] = lights_list[i].model_copy(update={track.target.key: _value(track, v)})
+            lights = tuple(_fix_cones(lt) for lt in lights_list)
+        if "materials" in by_kind:
+            mats = dict(materials)
+            for track, v in by_kind["materials"]:
+                name = track.target.name
+                mats[name] = mats[name].model_copy(update={track.target.key: _value(track, v)})
+            materials = mats
+        if "particles" in by_kind:
+            named = {e.name: i for i, e in enumerate(systems)}
+            sys_list = list(systems)
+            for track, v in by_kind["particles"]:
+                i = named[track.target.name]
+                sys_list[i] = _apply_emitter(sys_list[i], track.target.key, v, track.scalar)
+            systems = tuple(sys_list)
+    camera = rigs.camera_at(camera, t, scene.animation, table)
+    return Instant(time=t, frame=frame, output=scene.output, camera=camera, lights=lights,
+                   materials=materials, ground=scene.ground, objects=table,
+                   skybox=scene.skybox, fog=scene.fog, particles=systems)

@@ -2,6 +2,7 @@
 
 1. collect   the object tree as columns, once per parsed scene   (``evaluate.collect``)
 2. evaluate  the scene at time t: plain values for one instant   (``evaluate.evaluate``)
+             (tracks, the camera rig), then auto-framing          (``motion.framing``)
 3. produce   features add rows or items: objects, ground, sky,   (``objects``, ``ground``, ``skybox``,
              particles (their state at t, one numpy step)      ``particles``)
 4. cull      rows outside the camera frustum                     (``batching.cull``)
@@ -17,6 +18,7 @@ A new feature is a producer module with a ``produce(builder)`` function listed i
 from __future__ import annotations
 
 from ..assets.library import AssetLibrary
+from ..motion.framing import frame_instant
 from ..renderlist import RenderList
 from ..schema.validate import ParsedScene
 from . import batching, ground, objects, output, particles, shadows, skybox
@@ -31,6 +33,8 @@ PRODUCERS = (objects.produce, ground.produce, skybox.produce, particles.produce)
 
 def compile_frame(parsed: ParsedScene, library: AssetLibrary, frame: int = 0) -> RenderList:
     inst = evaluate(parsed, frame_time(parsed.scene, frame), frame)
+    if inst.camera.frame is not None:
+        inst = frame_instant(inst, parsed, library)
     b = FrameBuilder(parsed=parsed, library=library, instant=inst,
                      camera=camera_data(inst.camera, inst.output.width, inst.output.height),
                      materials=Materials(parsed, library, inst.materials))

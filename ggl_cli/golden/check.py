@@ -8,15 +8,17 @@ also owns that naming (:func:`golden_file`, :func:`failure_paths`,
 :func:`write_failure_files`), which the HTML report uses for the images it saves.
 
 Names (keys). A golden is identified by a *name*, a relative ``/``-separated key, not by a
-scene: a still scene's name is its stem (``teapot``), a frame of a sequence adds a part
-(``orbit/frame_0003``, see :func:`frame_name`), so several goldens can belong to one scene.
+scene: a still scene's name is its stem (``teapot``); a frame chosen for a golden test of an
+animated scene (``test: {frames: [...]}``) adds ``.frame_NNNN`` (``orbit.frame_0012``, see
+:func:`sequence_frame_name`; ``ggl test`` and the ``ggl_scene_golden`` fixture name them so);
+a name may also have folder parts (``suite/orbit``).
 From a name:
 
-- the golden is ``<goldens dir>/<name>.png`` (``goldens/orbit/frame_0003.png``);
+- the golden is ``<goldens dir>/<name>.png`` (``goldens/orbit.frame_0003.png``);
 - the failure files are ``<failures dir>/<name>.<kind>.png`` for the kinds in
   :data:`FAILURE_KINDS`: ``new`` (the image just made), ``diff`` (the absolute difference
   ×10) and ``mask`` (failing pixels in red over the dimmed golden), e.g.
-  ``_failures/orbit/frame_0003.diff.png``; when the compactness test found a blob, also
+  ``_failures/orbit.frame_0003.diff.png``; when the compactness test found a blob, also
   ``blob`` (:meth:`~ggl_cli.golden.compare.CompareResult.blob_image`: strongly differing
   pixels in orange, the survivors of the erosion in yellow). Reports add ``flip`` (the
   FLIP error map).
@@ -77,9 +79,15 @@ def safe_name(text: str) -> str:
     return "/".join(out)
 
 
-def frame_name(stem: str, index: int) -> str:
-    """The name of frame ``index`` of a sequence scene: ``<stem>/frame_0003``."""
-    return f"{stem}/frame_{int(index):04d}"
+def sequence_frame_name(stem: str, index: int) -> str:
+    """The golden name of frame ``index`` of an animated scene in a golden test:
+    ``<stem>.frame_0012`` (four digits, more when needed, like the frames of a sequence)."""
+    return f"{stem}.frame_{int(index):04d}"
+
+
+def frame_label(name: str, index: int) -> str:
+    """How a report names frame ``index`` of scene ``name``: ``turntable [frame 12]``."""
+    return f"{name} [frame {int(index)}]"
 
 
 def golden_file(goldens_dir: str | Path, name: str) -> Path:
@@ -180,7 +188,7 @@ def check_golden(actual: np.ndarray, golden: str | Path | Sequence[str | Path],
     :class:`~.compare.Tolerance`). ``meta``: the PNG text chunks a golden of this image
     carries (renderer, versions, scene; ``{}`` when None).
     ``name``: the golden's key for the failure files (default: the first candidate's
-    stem); a relative ``/``-separated key such as ``teapot`` or ``orbit/frame_0003``
+    stem); a relative ``/``-separated key such as ``teapot`` or ``orbit.frame_0003``
     (module docs). ``failures_dir``: when given, a ``fail`` writes
     ``<failures_dir>/<name>.new.png``, ``.diff.png`` and ``.mask.png``
     (:func:`write_failure_files`); when None nothing but goldens is ever written.
@@ -256,8 +264,9 @@ __all__ = [
     "GoldenCheck",
     "check_golden",
     "failure_paths",
-    "frame_name",
+    "frame_label",
     "golden_file",
     "safe_name",
+    "sequence_frame_name",
     "write_failure_files",
 ]

@@ -13,6 +13,12 @@ Owns the command-line options (``--update-goldens`` for the project's own tests,
   scene's ``test:`` block, else the default rule;
 - ``ggl_renderer``: the session's warm :class:`~ggl_cli.pipeline.Renderer` (one GL context).
 
+An animated scene (one with ``animation:``) is compared at the frames of its ``test:
+{frames: [...]}`` (or the fixture's ``frames=`` argument; default ``[0]``), each against its
+own golden ``<name>.frame_0012.png``, the same names as ``ggl test``; every chosen frame is
+checked before the test fails, and the failure lists each frame that did not match. The
+fixture then returns a list of results, one per frame (each with ``.frame`` and ``.compare``).
+
 Both fixtures check with :func:`ggl_cli.golden.check.check_golden`, the same check as
 ``ggl test``. On a mismatch the new image, the amplified difference and the failing-pixel
 mask are saved as ``<test folder>/_failures/<name>.new.png``, ``.diff.png`` and
@@ -60,26 +66,36 @@ class GoldenChecker:
         from ggl_cli.golden.check import golden_file
         return golden_file(self.goldens_dir, name)
 
+    def check(self, image, name: str, tolerance=None, meta: dict[str, str] | None = None):
+        """The :class:`~ggl_cli.golden.check.GoldenCheck` of ``image`` against the golden
+        ``name`` (updating it when asked), without failing the test."""
+        from ggl_cli.golden.check import check_golden
+        return check_golden(image, self.path_for(name), tolerance, meta, name=name,
+                            failures_dir=self.failures_dir, update=self.update,
+                            update_hint="run pytest with --ggl-update-goldens")
+
+    def problem(self, c) -> str | None:
+        """Why the check ``c`` fails the test (None when it passed or was updated)."""
+        if c.ok:
+            return None
+        golden = c.golden_path
+        if c.status == "missing":
+            return f"golden {golden} is missing; run pytest with --ggl-update-goldens to create it"
+        if c.status == "error":
+            return c.message
+        assert c.compare is not None           # what is left is "fail", which carries its comparison
+        note = f"; warning: {c.renderer_warning}" if c.renderer_warning else ""
+        return (f"golden {golden} differs: {c.compare.reason} "
+                f"(new image, difference and mask in {self.failures_dir}){note}")
+
     def __call__(self, image, name: str, tolerance=None, meta: dict[str, str] | None = None):
         """Assert ``image`` matches the golden ``name``; returns the CompareResult (or None
         when the golden was just written without a comparison)."""
-        from ggl_cli.golden.check import check_golden
-
-        golden = self.path_for(name)
-        c = check_golden(image, golden, tolerance, meta, name=name,
-                         failures_dir=self.failures_dir, update=self.update,
-                         update_hint="run pytest with --ggl-update-goldens")
-        if c.ok:
-            return c.compare
-        if c.status == "missing":
-            pytest.fail(f"golden {golden} is missing; run pytest with --ggl-update-goldens "
-                        f"to create it", pytrace=False)
-        if c.status == "error":
-            pytest.fail(c.message, pytrace=False)
-        assert c.compare is not None           # what is left is "fail", which carries its comparison
-        note = f"; warning: {c.renderer_warning}" if c.renderer_warning else ""
-        pytest.fail(f"golden {golden} differs: {c.compare.reason} "
-                    f"(new image, difference and mask in {self.failures_dir}){note}", pytrace=False)
+        c = self.check(image, name, tolerance, meta)
+        why = self.problem(c)
+        if why is not None:
+            pytest.fail(why, pytrace=False)
+        return c.compare
 
 
 def _safe_name(text: str) -> str:
@@ -87,10 +103,13 @@ def _safe_name(text: str) -> str:
 
 
 class SceneGoldenChecker:
-    """Callable behind ``ggl_scene_golden``: ``ggl_scene_golden(scene, name=None, tolerance=None)``.
+    """Callable behind ``ggl_scene_golden``: ``ggl_scene_golden(scene, name=None, tolerance=None,
+    frames=None)``.
 
     Returns the render's :class:`~ggl_cli.pipeline.RenderResult` with ``.compare`` set to the
-    CompareResult (None when the golden was just written)."""
+    CompareResult (None when the golden was just written); for an animated scene a list of
+    them, one per chosen frame (``frames``, else the scene's ``test: {frames: [...]}``, else
+    ``[0]``), each with ``.frame``, compared with ``<name>.frame_0012.png``."""
 
     def __init__(self, checker: GoldenChecker, renderer_fn, test_dir: Path, test_name: str):
         self.checker = checker
@@ -116,22 +135,45 @@ class SceneGoldenChecker:
         except GglError as exc:
             pytest.fail(f"scene {name}: {exc.format()}", pytrace=False)
 
-    def __call__(self, scene: Any, name: str | None = None, tolerance=None):
+    def __call__(self, scene: Any, name: str | None = None, tolerance=None, frames=None):
         from ggl_cli.errors import GglError
-        from ggl_cli.golden.runner import golden_metadata, tolerance_for
+        from ggl_cli.golden.check import sequence_frame_name
+        from ggl_cli.golden.runner import golden_frames, golden_metadata, tolerance_for
         if name is None:
             name = _safe_name(self.test_name if isinstance(scene, dict) else Path(scene).stem)
         parsed = self.parse(scene, name)
         if tolerance is None:
             tolerance = tolerance_for(parsed.scene.test)
-        renderer = self._renderer_fn()
         try:
-            result = renderer.render(parsed)
+            chosen = golden_frames(parsed, frames)
         except GglError as exc:
-            pytest.fail(f"scene {name} did not render: {exc.format()}", pytrace=False)
+            pytest.fail(f"scene {name}: {exc.format()}", pytrace=False)
+        renderer = self._renderer_fn()
         meta = golden_metadata(renderer, parsed.path)
-        result.compare = self.checker(result.pixels, name, tolerance, meta)
-        return result
+        if chosen is None:
+            try:
+                result = renderer.render(parsed)
+            except GglError as exc:
+                pytest.fail(f"scene {name} did not render: {exc.format()}", pytrace=False)
+            result.compare = self.checker(result.pixels, name, tolerance, meta)
+            return result
+        results, problems = [], []
+        for k in chosen:                        # every frame is checked before the test fails
+            try:
+                result = renderer.render(parsed, frame=k)
+            except GglError as exc:
+                problems.append(f"scene {name} frame {k} did not render: {exc.format()}")
+                continue
+            c = self.checker.check(result.pixels, sequence_frame_name(name, k), tolerance, meta)
+            result.compare, result.frame = c.compare, k
+            why = self.checker.problem(c)
+            if why is not None:
+                problems.append(f"frame {k}: {why}")
+            results.append(result)
+        if problems:
+            pytest.fail(f"scene {name}: {len(problems)} of {len(chosen)} frame(s) failed:\n"
+                        + "\n".join("  " + p for p in problems), pytrace=False)
+        return results
 
 
 @pytest.fixture(scope="session")

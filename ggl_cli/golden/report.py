@@ -41,7 +41,7 @@ def _unique_slugs(results: Sequence[SceneResult]) -> list[str]:
     seen: dict[str, int] = {}
     out = []
     for r in results:
-        base = safe_name(r.name)
+        base = safe_name(r.golden_key)
         n = seen.get(base, 0)
         seen[base] = n + 1
         out.append(base if n == 0 else f"{base}-{n + 1}")
@@ -76,6 +76,7 @@ def result_record(r: SceneResult, paths: dict[str, str | None] | None = None) ->
     all_paths.update(paths or {})
     return {
         "name": r.name,
+        "frame": r.frame,
         "status": r.status,
         "message": r.summary(),
         "renderer_warning": r.renderer_warning,

@@ -31,6 +31,10 @@ class SceneResult:
     golden and not updating), ``updated`` (golden written or rewritten), ``error`` (the
     scene could not be rendered; ``message`` says why).
     ``flip_mean``/``flip_map`` are filled by :func:`write_report` for failures when absent.
+    ``frame``: for one chosen frame of an animated scene, its index (``name`` then reads
+    ``turntable [frame 12]``); None for a still. ``key``: the golden's name when it is not
+    ``name`` (``turntable.frame_0012``, see :func:`ggl_cli.golden.check.sequence_frame_name`);
+    the report names the images it saves after it.
     """
 
     scene: Path
@@ -46,6 +50,13 @@ class SceneResult:
     duration_s: float | None = None
     flip_mean: float | None = None
     flip_map: np.ndarray | None = None
+    frame: int | None = None
+    key: str | None = None
+
+    @property
+    def golden_key(self) -> str:
+        """The golden's name (``turntable.frame_0012``), for file names."""
+        return self.key or self.name
 
     def __post_init__(self) -> None:
         if self.status not in STATUSES:

@@ -12,6 +12,12 @@ JUnit, GitHub step summary). It returns values and raises typed errors; the CLI 
 A scene that cannot be loaded or rendered does not stop the run: it ends as status
 ``error`` and the run's exit code becomes that error's code (2 for bad input, 3 for a GL
 failure). Only an unusable OpenGL (:class:`~ggl_cli.errors.GpuUnavailable`) stops the run.
+
+An animated scene is tested at the frames of its ``test: {frames: [...]}`` (default
+``[0]``, :func:`golden_frames`): each chosen frame is its own golden
+(``DIR/<stem>.frame_0012.png``, :func:`~ggl_cli.golden.check.sequence_frame_name`) and its
+own result (``<stem> [frame 12]``); a frame outside the clip is a scene error (exit 2) at
+``test.frames``. A still scene keeps ``DIR/<stem>.png``.
 """
 
 from __future__ import annotations
@@ -23,7 +29,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from ggl_cli.errors import GglError, GpuUnavailable, OptionError
+from ggl_cli.errors import Diagnostic, GglError, GpuUnavailable, OptionError, SceneError
 from ggl_cli.golden.compare import Tolerance
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -32,6 +38,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from ggl_cli.golden.compare import CompareResult
     from ggl_cli.golden.report import SceneResult
     from ggl_cli.pipeline import Renderer
+    from ggl_cli.schema.validate import ParsedScene
 
 #: File patterns a directory argument expands to (non-recursive, sorted by name).
 SCENE_GLOBS: tuple[str, ...] = ("*.yaml",)
@@ -105,6 +112,41 @@ def tolerance_for(settings: object | None, threshold: int | None = None,
                      max_failed_fraction=float(values["max_failed_fraction"]),
                      blob_threshold=int(values["blob_threshold"]),
                      blob_erode=int(values["blob_erode"]))
+
+
+def golden_frames(parsed: ParsedScene, frames: Sequence[int] | None = None) -> list[int] | None:
+    """The frames of a scene that golden tests compare: None for a still scene (one image,
+    ``<stem>.png``); for an animated one ``frames`` (when given: the caller's choice), else
+    its ``test: {frames: [...]}``, else ``[0]``, each once, in the order given.
+
+    Raises :class:`~ggl_cli.errors.SceneError` (exit 2) at ``test.frames[i]`` for a frame
+    outside the clip (``0..frame_count-1``; a still scene has frame 0 only). Loading a scene
+    already checks its own ``test.frames`` so (``ggl check`` too); this repeats it for
+    ``frames`` given by a caller (the ``ggl_scene_golden`` fixture's argument).
+    """
+    scene = parsed.scene
+    settings = scene.test
+    given = frames is not None
+    chosen: list[int] | None = None
+    if frames is not None:
+        chosen = list(frames)
+    elif settings is not None and settings.frames:
+        chosen = list(settings.frames)
+    anim = scene.animation
+    count = anim.frame_count if anim is not None else 1
+    problems = []
+    for i, k in enumerate(chosen or []):
+        if isinstance(k, bool) or not isinstance(k, int) or not 0 <= k < count:
+            loc = ("test", "frames", i)
+            line, col = (0, 0) if given else parsed.marks.find(loc)
+            what = f"frame {k} is outside the clip (frames 0 to {count - 1})"   # as the validator says
+            problems.append(Diagnostic(str(parsed.path), line, col,
+                                       f"test.frames[{i}]" if not given else f"frames[{i}]", what))
+    if problems:
+        raise SceneError(problems)
+    if anim is None:
+        return None
+    return list(dict.fromkeys(chosen or [0]))
 
 
 def golden_metadata(renderer: Renderer, scene: Path) -> dict[str, str]:
@@ -181,6 +223,7 @@ class GoldenRunner:
             from ggl_cli.pipeline import Renderer
             renderer = Renderer(strict=options.strict, use_cache=options.use_cache)
         self.renderer = renderer
+        self._keys: dict[str, Path] = {}         # golden name -> the scene that has it, this run
 
     def close(self) -> None:
         if self._own:
@@ -217,46 +260,82 @@ class GoldenRunner:
         results: list[SceneResult] = []
         codes: list[int] = []
         warnings: list[str] = []
+        self._keys.clear()
         for scene in scenes:
-            r, code, warns = self.test_scene(Path(scene))
-            results.append(r)
-            codes.append(code)
-            warnings.extend(f"{w}" for w in warns)
+            for r, code, warns in self.test_scene_frames(Path(scene)):
+                results.append(r)
+                codes.append(code)
+                warnings.extend(f"{w}" for w in warns)
         return TestRun(results=results, codes=codes, renderer=info.renderer,
                        gl_version=info.version, slug=renderer_slug(info.renderer),
                        warnings=warnings, seconds=time.perf_counter() - t0)
 
     def test_scene(self, scene: Path) -> tuple[SceneResult, int, list[str]]:
-        """One scene: ``(result, exit code contribution, asset warnings)``."""
+        """One scene: ``(result, exit code contribution, asset warnings)``; an animated
+        scene's first chosen frame (:meth:`test_scene_frames` gives them all)."""
+        return self.test_scene_frames(scene)[0]
+
+    def test_scene_frames(self, scene: Path) -> list[tuple[SceneResult, int, list[str]]]:
+        """One scene: ``(result, exit code contribution, asset warnings)`` for a still, or for
+        each chosen frame of an animated scene (:func:`golden_frames`); a scene that does not
+        load, or whose frames are not in its clip, is one ``error`` result."""
+        from ggl_cli.golden.check import frame_label, sequence_frame_name
         from ggl_cli.golden.report import SceneResult
         from ggl_cli.pipeline import load_scene
 
         t0 = time.perf_counter()
         stem = scene.stem
-        candidates = self.golden_candidates(stem)
 
-        def error(exc: BaseException, code: int) -> tuple[SceneResult, int, list[str]]:
+        def error(exc: BaseException, code: int, name: str = stem, frame: int | None = None,
+                  key: str | None = None) -> tuple[SceneResult, int, list[str]]:
             msg = exc.format() if isinstance(exc, GglError) else \
                 f"{scene}: internal error: {type(exc).__name__}: {exc}"
-            return (SceneResult(scene=scene, name=stem, status="error", message=msg,
+            candidates = self.golden_candidates(key or stem)
+            return (SceneResult(scene=scene, name=name, status="error", message=msg,
                                 golden_path=_first_existing(candidates) or candidates[0],
-                                duration_s=time.perf_counter() - t0), code, [])
+                                duration_s=time.perf_counter() - t0, frame=frame, key=key), code, [])
 
         try:
             parsed = load_scene(scene)
             tol = self.options.tolerance(parsed.scene.test)
-            result = self.renderer.render(parsed)
+            frames = golden_frames(parsed)
         except GpuUnavailable:
             raise
         except GglError as exc:
-            return error(exc, exc.exit_code)
+            return [error(exc, exc.exit_code)]
         except Exception as exc:
-            return error(exc, 3)
-        warns = [w.format() for w in result.warnings]
+            return [error(exc, 3)]
         meta = golden_metadata(self.renderer, scene)
-        r, code = self.judge(scene, result.pixels, meta, tol, candidates)
-        r.duration_s = time.perf_counter() - t0
-        return r, code, warns
+        out: list[tuple[SceneResult, int, list[str]]] = []
+        seen: set[str] = set()                   # a scene's warnings once, not once per frame
+        for frame in (frames if frames is not None else [None]):
+            t0 = time.perf_counter()
+            key = stem if frame is None else sequence_frame_name(stem, frame)
+            name = stem if frame is None else frame_label(stem, frame)
+            owner = self._keys.setdefault(key, scene)
+            if owner != scene:                   # a.yaml's frame 3 and a scene a.frame_0003.yaml
+                out.append(error(OptionError(f"{scene}: golden {key}.png is also {owner}'s; rename one "
+                                             f"of them"), 2, name, frame, key if frame is not None else None))
+                continue
+            try:
+                result = self.renderer.render(parsed) if frame is None else self.renderer.render(parsed, frame=frame)
+            except GpuUnavailable:
+                raise
+            except GglError as exc:
+                out.append(error(exc, exc.exit_code, name, frame, key if frame is not None else None))
+                continue
+            except Exception as exc:
+                out.append(error(exc, 3, name, frame, key if frame is not None else None))
+                continue
+            warns = [w for w in (d.format() for d in result.warnings) if w not in seen]
+            seen.update(warns)
+            r, code = judge_image(key, result.pixels, meta, tol, self.golden_candidates(key),
+                                  self.golden_target(key), update=self.options.update, scene=scene)
+            if frame is not None:
+                r.name, r.frame, r.key = name, frame, key
+            r.duration_s = time.perf_counter() - t0
+            out.append((r, code, warns))
+        return out
 
     def judge(self, scene: Path, pixels: np.ndarray, meta: dict[str, str], tol: Tolerance,
               candidates: list[Path]) -> tuple[SceneResult, int]:
@@ -399,5 +478,5 @@ def diff_files(a: str | Path, b: str | Path, tol: Tolerance | None = None, *,
 
 
 __all__ = ["DEFAULT_REPORT_DIR", "TOLERANCE_FIELDS", "DiffOutcome", "GoldenRunner", "TestOptions", "TestRun",
-           "Written", "diff_files", "expand_scenes", "golden_metadata", "judge_image",
+           "Written", "diff_files", "expand_scenes", "golden_frames", "golden_metadata", "judge_image",
            "renderer_slug", "run_golden_tests", "tolerance_for", "write_outputs"]

@@ -82,20 +82,80 @@ class Output(Strict):
     color_space: Literal["srgb", "linear"] = "srgb"
 
 
+class OrbitRig(Strict):
+    """Turntable: the camera circles ``target`` at ``radius`` (horizontal distance) and
+    ``height`` above it, ``turns`` full turns over the clip (right-handed about +Y: seen from
+    above, counter-clockwise for positive turns), starting at ``start`` degrees (0: on +Z of
+    the target, looking down -Z)."""
+
+    type: Literal["orbit"]
+    target: Vec3 = (0.0, 0.0, 0.0)
+    radius: PosFloat = 6.0
+    height: Finite = 2.0
+    turns: Finite = 1.0
+    start: Finite = Field(0.0, description="degrees about +Y at frame 0; 0 is on the target's +Z side")
+
+
+class PathRig(Strict):
+    """Through ``points`` at constant speed over the clip (an open path reaches its last point
+    on the last frame; a closed one returns to the first point after the last frame), looking
+    ahead along the path, or at ``target`` when given."""
+
+    type: Literal["path"]
+    points: list[Vec3] = Field(min_length=2)
+    closed: bool = False
+    target: Vec3 | None = Field(None, description="look at this point; default: look ahead along the path")
+
+
+class FollowRig(Strict):
+    """Third person: the camera sits at ``offset`` in the object's frame (its position and
+    rotation, not its scale) and looks at the object's origin (plus ``look_offset``)."""
+
+    type: Literal["follow"]
+    object: str
+    offset: Vec3 = (0.0, 2.0, -6.0)
+    look_offset: Vec3 = Field((0.0, 0.0, 0.0), description="added to the object's origin, in its frame")
+
+
+class FirstPersonRig(Strict):
+    """First person: at ``position``, looking along ``yaw`` (degrees about +Y, right-handed;
+    0 looks down -Z, 90 down -X) and ``pitch`` (degrees up from the horizon, -89..89); animate
+    them with tracks on ``camera.rig.position``, ``camera.rig.yaw``, ``camera.rig.pitch``."""
+
+    type: Literal["first_person"]
+    position: Vec3 = (0.0, 1.7, 0.0)
+    yaw: Finite = 0.0
+    pitch: float = Field(0.0, ge=-89, le=89, allow_inf_nan=False)
+
+
+Rig = Annotated[OrbitRig | PathRig | FollowRig | FirstPersonRig, Field(discriminator="type"), Tagged("camera rig")]
+RIG_TYPES = ("orbit", "path", "follow", "first_person")
+
+
 class Camera(Strict):
     type: Literal["perspective", "orthographic"] = "perspective"
-    position: Vec3
+    position: Vec3 | None = Field(None, description="required unless a rig or frame places the camera")
     target: Vec3 = (0.0, 0.0, 0.0)
     up: Vec3 = (0.0, 1.0, 0.0)
     fov: float = Field(50.0, gt=0, lt=180, allow_inf_nan=False)
     ortho_height: PosFloat = 10.0
     near: PosFloat = 0.1
     far: PosFloat = 1000.0
+    rig: Rig | None = Field(None, description="orbit | path | follow | first_person: the camera moves over the clip")
+    frame: Literal["all"] | list[str] | None = Field(None, description=(
+        "all, or object names: move the camera along its view direction until their bounding "
+        "sphere fills the view (and aim at its centre)"))
+    frame_margin: float = Field(1.1, ge=1.0, le=100.0, allow_inf_nan=False, description=(
+        "frame: the bounding sphere's radius is scaled by this (1: touching the view's edges)"))
 
     @model_validator(mode="after")
     def _check(self) -> Camera:
         if self.far <= self.near:
             raise ValueError(f"far ({self.far}) must be greater than near ({self.near})")
+        if self.position is None:
+            if self.rig is None and self.frame is None:
+                raise ValueError("camera.position is required (unless a rig or frame places the camera)")
+            return self
         d = [a - b for a, b in zip(self.target, self.position)]
         if math.sqrt(sum(x * x for x in d)) < 1e-9:
             raise ValueError("position and target must differ")
@@ -131,6 +191,7 @@ Direction = Annotated[Vec3, AfterValidator(_nonzero)]
 
 
 class _LightBase(Strict):
+    name: str | None = Field(None, description="unique; animation tracks name lights by it")
     color: Color = (1.0, 1.0, 1.0)
     intensity: NonNeg = 1.0
 
@@ -219,6 +280,16 @@ class Ground(Strict):
     shading: Shading = "blinn"
 
 
+class Fit(Strict):
+    """Scale an object uniformly so its mesh's largest bounding-box extent is ``size``; with
+    ``align: center`` the box's centre sits at the object's position, with ``bottom`` the
+    centre of its bottom face does (position y = 0 stands it on the ground), with ``none``
+    the mesh's own origin does."""
+
+    size: PosFloat = 1.0
+    align: Literal["center", "bottom", "none"] = "center"
+
+
 class SceneObject(Strict):
     name: str | None = None
     mesh: str = "cube"
@@ -230,6 +301,7 @@ class SceneObject(Strict):
                      UnionHint("a positive number or a list [x, y, z] of positive numbers")] = 1.0
     cast_shadows: bool = True
     receive_shadows: bool = True
+    fit: Fit | None = Field(None, description="scale (and place) the mesh to a size: {size, align}")
     children: list[SceneObject] = []
 
     @field_validator("mesh")
@@ -405,9 +477,51 @@ class Particles(Strict):
         return v
 
 
+#: Most frames a clip may have.
+MAX_FRAMES = 1_000_000
+INTERPOLATIONS = ("step", "linear", "smooth", "slerp")
+
+
+class Track(Strict):
+    """Keyframes on one value: ``target`` ``objects.<name>.<key>`` | ``camera.<key>`` |
+    ``camera.rig.<key>`` | ``lights.<name>.<key>`` | ``materials.<name>.<key>`` |
+    ``particles.<name>.<key>``; ``keys`` ``[time in seconds, value]`` in time order."""
+
+    target: str
+    keys: list[tuple[Finite, Any]] = Field(min_length=1)
+    interpolation: Literal["step", "linear", "smooth", "slerp"] = "linear"
+
+
 class Animation(Strict):
     fps: PosFloat = 24.0
-    frames: int = Field(1, ge=1, le=100_000)
+    frames: int | None = Field(None, ge=1, le=MAX_FRAMES, description="clip length in frames")
+    duration: PosFloat | None = Field(None, description="clip length in seconds (instead of frames)")
+    tracks: list[Track] = []
+
+    @model_validator(mode="after")
+    def _length(self) -> Animation:
+        if self.frames is not None and self.duration is not None:
+            raise ValueError("give frames or duration, not both")
+        if self.duration is not None and not 1 <= round(self.duration * self.fps) <= MAX_FRAMES:
+            raise ValueError(f"duration * fps must be 1 to {MAX_FRAMES:,} frames "
+                             f"(got {self.duration * self.fps:g})")
+        return self
+
+    @property
+    def frame_count(self) -> int:
+        """Frames in the clip: ``frames``, else ``round(duration * fps)``, else the last key's
+        frame + 1 (1 without tracks)."""
+        if self.frames is not None:
+            return self.frames
+        if self.duration is not None:
+            return max(1, round(self.duration * self.fps))
+        last = max((k[0] for tr in self.tracks for k in tr.keys), default=0.0)
+        return min(MAX_FRAMES, math.floor(last * self.fps + 1e-9) + 1)
+
+    @property
+    def clip_seconds(self) -> float:
+        """The clip's length: frame_count / fps (the last frame is at (frame_count - 1) / fps)."""
+        return self.frame_count / self.fps
 
 
 class TestSettings(Strict):
@@ -423,6 +537,8 @@ class TestSettings(Strict):
     blob_erode: int = Field(3, ge=0, le=64, description=(
         "compactness test: edge in pixels of the erosion square (1: any pixel over "
         "blob_threshold fails); 0 turns the test off"))
+    frames: list[Annotated[int, Field(ge=0)]] | None = Field(None, min_length=1, description=(
+        "frames of an animated scene compared with goldens (<name>.frame_0012.png); default [0]"))
 
 
 class Scene(Strict):
@@ -438,8 +554,14 @@ class Scene(Strict):
     particles: list[Particles] | None = None
     animation: Animation | None = None
     test: TestSettings | None = None
+    # CONTRACT.md "Composition": part of the format, rejected as "not supported yet" until they render
+    cameras: Any = Field(None, description="not supported yet")
+    targets: Any = Field(None, description="not supported yet")
+    insets: Any = Field(None, description="not supported yet")
+    overlay: Any = Field(None, description="not supported yet")
+    shots: Any = Field(None, description="not supported yet")
 
     model_config = ConfigDict(extra="forbid", frozen=True, title="ggl scene")
 
 
-NOT_SUPPORTED_YET = ("animation",)
+NOT_SUPPORTED_YET: tuple[str, ...] = ("cameras", "targets", "insets", "overlay", "shots")

@@ -136,6 +136,40 @@ def _semantic_diagnostics(scene: m.Scene, marks: Marks, path: Path) -> list[Diag
     if total > m.MAX_PARTICLES:
         add(("particles",), f"too many particles: the systems' counts add up to {total:,} "
             f"(at most {m.MAX_PARTICLES:,} in one scene)", prefer_key=True)
+
+    light_names: dict[str, int] = {}
+    for i, lt in enumerate(scene.lights):
+        if lt.name is not None:
+            if lt.name in light_names:
+                add(("lights", i, "name"),
+                    f"duplicate light name '{lt.name}' (first used at lights[{light_names[lt.name]}])")
+            else:
+                light_names[lt.name] = i
+
+    object_names = [n for n, loc in names.items() if loc[0] == "objects"]
+    cam = scene.camera
+
+    def check_object(name: str, loc: Loc, what: str) -> None:
+        if name not in object_names:
+            from .error_map import suggest
+            add(loc, f"{what}: unknown object '{name}'{suggest(name, object_names)} "
+                f"(named objects: {', '.join(sorted(object_names)) or 'none'})")
+
+    if cam.rig is not None and cam.rig.type == "follow":
+        check_object(cam.rig.object, ("camera", "rig", "object"), "follow rig")
+    if isinstance(cam.frame, list):
+        for i, name in enumerate(cam.frame):
+            check_object(name, ("camera", "frame", i), "frame")
+
+    from ..motion.tracks import problems as track_problems
+    for loc, msg in track_problems(scene):
+        add(loc, msg)
+    anim = scene.animation
+    if scene.test is not None and scene.test.frames is not None:
+        count = anim.frame_count if anim is not None else 1
+        for i, k in enumerate(scene.test.frames):
+            if k >= count:
+                add(("test", "frames", i), f"frame {k} is outside the clip (frames 0 to {count - 1})")
     return diags
 
 

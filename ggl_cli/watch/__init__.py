@@ -8,9 +8,10 @@ The package owns everything behind the ``watch`` command:
   (and so the GL context) and turns render requests into state updates;
 * :mod:`.watcher` - the file watcher (``watchfiles``) over the scene files and every asset they
   read, debounced, following delete+recreate saves;
-* :mod:`.server`  - the loopback HTTP server: the page, ``/frame/<id>.png``, ``/events``,
-  ``/state.json`` and nothing else;
-* :mod:`.page`    - the HTML/JS of the preview page;
+* :mod:`.server`  - the loopback HTTP server: the page, ``/frame/<id>.png`` (``?f=K``: frame K
+  of an animated scene, rendered on request), ``/events``, ``/state.json`` and nothing else;
+* :mod:`.page`    - the HTML/JS of the preview page (with play/pause and a frame scrubber for
+  animated scenes);
 * :mod:`.window`  - the optional native window (``--window``);
 * :mod:`.session` - wiring the pieces together and the CLI entry point :func:`cli_entry`.
 

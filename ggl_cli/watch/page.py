@@ -5,7 +5,17 @@ for every scene whose frame ``version`` moved, loads ``/frame/<id>.png?v=N`` int
 ``Image``, waits for ``decode()`` and only then swaps it in for the shown one, so there is no
 reload and no flicker. Errors are drawn as an overlay over the last good image. For tests and
 the latency benchmark, ``window.__ggl`` exposes the last state and a log of decoded frames
-``{id, v, t}`` (``t`` is ``Date.now()`` when the frame was on screen).
+``{id, v, f, t}`` (``t`` is ``Date.now()`` when the frame was on screen, ``f`` the animation
+frame), ``shown`` (id -> version on screen) and ``cur`` (id -> animation frame on screen).
+
+An animated scene's card (the state gives it ``frames`` and ``fps``) has a play/pause button,
+a frame scrubber (a range input 0..frames-1) and the frame number and time on screen. Its
+images come from ``/frame/<id>.png?v=N&f=K`` (``fetch``, so the reply's ``X-Frame-Index``
+says which frame it is; shown through a ``blob:`` URL). One request per card is in flight at
+a time; the newest wish (a scrubber position, the next frame of playback) waits for it and
+replaces any older one. Playing follows the clock at ``fps``: after each frame it asks for the
+frame due now, skipping those it had no time for, or waits for the next one when ahead; it
+loops. A save (a new ``version``) re-requests the frame on screen, clamped to the new clip.
 
 The server sends a Content-Security-Policy that allows exactly this script and style (by hash).
 """
@@ -40,13 +50,19 @@ main { padding: 12px; display: flex; flex-wrap: wrap; gap: 12px; align-items: fl
 .meta { color: #9aa0a8; margin-top: 4px; font-variant-numeric: tabular-nums; }
 .warnings { color: #e8c860; font: 12px/1.35 ui-monospace, monospace; white-space: pre-wrap;
             margin-top: 4px; }
+.anim { display: flex; gap: 8px; align-items: center; margin-top: 4px; }
+.anim button { min-width: 2.6em; background: #33373d; color: #fff; border: 1px solid #555;
+               border-radius: 3px; padding: 2px 6px; font: inherit; cursor: pointer; }
+.anim .scrub { flex: 1; min-width: 120px; }
+.anim .pos { color: #9aa0a8; font-variant-numeric: tabular-nums; white-space: nowrap; }
+.ferr { color: #ff9090; font: 12px/1.35 ui-monospace, monospace; white-space: pre-wrap; margin-top: 4px; }
 [hidden] { display: none !important; }
 """
 
 SCRIPT = r"""
 "use strict";
 (function () {
-  const G = window.__ggl = { state: null, frames: [], shown: {}, events: 0, errors: 0 };
+  const G = window.__ggl = { state: null, frames: [], shown: {}, cur: {}, events: 0, errors: 0 };
   const main = document.getElementById("scenes");
   const conn = document.getElementById("conn");
   const cards = new Map();
@@ -72,9 +88,165 @@ SCRIPT = r"""
     const meta = el("div", "meta", root);
     const warns = el("div", "warnings", root);
     warns.hidden = true;
-    c = { root, title, box, ph, img: null, overlay, meta, warns, shown: 0, loading: 0 };
+    c = { id: s.id, root, title, box, ph, img: null, overlay, meta, warns, shown: 0, loading: 0,
+          anim: null, url: null };
     cards.set(s.id, c);
     return c;
+  }
+
+  function show(c, im, v) {
+    im.className = "frame";
+    im.dataset.version = String(v);
+    if (c.img) c.box.replaceChild(im, c.img); else c.box.insertBefore(im, c.overlay);
+    c.img = im;
+    c.ph.hidden = true;
+  }
+
+  // -- animated scenes ---------------------------------------------------------------
+  function controls(c) {
+    if (c.anim) return c.anim;
+    const bar = el("div", "anim");
+    c.root.insertBefore(bar, c.meta);
+    const play = el("button", "play", bar);
+    play.type = "button";
+    const scrub = el("input", "scrub", bar);
+    scrub.type = "range";
+    scrub.min = "0";
+    scrub.step = "1";
+    scrub.setAttribute("aria-label", "frame");
+    const pos = el("span", "pos", bar);
+    const ferr = el("div", "ferr");
+    c.root.insertBefore(ferr, c.meta);
+    ferr.hidden = true;
+    const a = c.anim = { bar, play, scrub, pos, ferr, frames: 1, fps: 24, cur: -1, want: null,
+                         busy: false, playing: false, t0: 0, tick: 0, timer: 0, version: 0, ms: null };
+    play.addEventListener("click", function () { setPlaying(c, !a.playing); });
+    scrub.addEventListener("input", function () {
+      if (a.playing) setPlaying(c, false);
+      ask(c, Number(scrub.value));
+    });
+    label(c);
+    return a;
+  }
+
+  function dropControls(c) {
+    const a = c.anim;
+    if (!a) return;
+    setPlaying(c, false);
+    a.bar.remove();
+    a.ferr.remove();
+    c.anim = null;
+    c.shown = 0;                          // a still again: load its image the usual way
+    c.loading = 0;
+  }
+
+  function label(c) {
+    const a = c.anim;
+    a.play.textContent = a.playing ? "\u275a\u275a" : "\u25b6";
+    a.play.title = a.playing ? "pause" : "play";
+    a.play.setAttribute("aria-label", a.play.title);
+    const f = Math.max(0, a.cur);
+    a.pos.textContent = "frame " + f + " / " + (a.frames - 1) + " \u00b7 " + (f / a.fps).toFixed(3) + " s";
+  }
+
+  function setPlaying(c, on) {
+    const a = c.anim;
+    if (a.timer) { clearTimeout(a.timer); a.timer = 0; }
+    a.playing = on && a.frames > 1;
+    if (a.playing) {
+      const from = Math.max(0, a.want !== null ? a.want : a.cur);
+      a.t0 = performance.now() - from * 1000 / a.fps;
+      a.tick = from;
+    }
+    label(c);
+    if (a.playing) advance(c);
+  }
+
+  // playback: the frame due now by the clock (frames it had no time for are skipped)
+  function advance(c) {
+    const a = c.anim;
+    if (!a || !a.playing || a.busy || a.timer) return;
+    const due = Math.floor((performance.now() - a.t0) * a.fps / 1000);
+    if (due <= a.tick) {                  // ahead of the clock: wait for the next frame's time
+      const at = a.t0 + (a.tick + 1) * 1000 / a.fps;
+      a.timer = setTimeout(function () { a.timer = 0; advance(c); }, Math.max(1, at - performance.now()));
+      return;
+    }
+    a.tick = due;
+    ask(c, due % a.frames);
+  }
+
+  function ask(c, k) {
+    const a = c.anim;
+    a.want = Math.min(Math.max(0, k | 0), a.frames - 1);
+    pump(c);
+  }
+
+  async function pump(c) {
+    const a = c.anim;
+    if (!a || a.busy || a.want === null) return;
+    const k = a.want;
+    a.want = null;
+    a.busy = true;
+    let retry = 0;
+    try {
+      const r = await fetch("/frame/" + c.id + ".png?v=" + a.version + "&f=" + k, { cache: "no-store" });
+      if (r.ok) {
+        const v = Number(r.headers.get("X-Frame-Version"));
+        const f = Number(r.headers.get("X-Frame-Index"));
+        const ms = r.headers.get("X-Render-Ms");
+        const url = URL.createObjectURL(await r.blob());
+        const im = new Image();
+        im.alt = c.title.textContent;
+        im.src = url;
+        try { await im.decode(); } catch (e) { URL.revokeObjectURL(url); throw e; }
+        if (c.anim !== a) { URL.revokeObjectURL(url); return; }
+        im.dataset.frame = String(f);
+        show(c, im, v);
+        if (c.url) URL.revokeObjectURL(c.url);
+        c.url = url;
+        c.shown = Math.max(c.shown, v);
+        a.cur = f;
+        a.ms = ms === null ? a.ms : Number(ms);
+        a.ferr.hidden = true;
+        G.shown[c.id] = c.shown;
+        G.cur[c.id] = f;
+        G.frames.push({ id: c.id, v: v, f: f, t: Date.now() });
+        if (G.frames.length > 1000) G.frames.splice(0, 500);
+        if (a.want === null && !a.playing) a.scrub.value = String(f);
+        if (a.playing) a.scrub.value = String(f);
+        label(c);
+      } else if (r.status === 503) {     // replaced by another page's request, or busy: try again
+        retry = 100;
+      } else {                            // this frame does not render, or is not in the clip (any more)
+        a.ferr.textContent = (await r.text()).trim();
+        a.ferr.hidden = false;
+        if (a.playing) setPlaying(c, false);
+      }
+    } catch (e) {
+      retry = 500;                        // the connection dropped: the server may be back soon
+    } finally {
+      a.busy = false;
+    }
+    if (c.anim !== a) return;
+    if (retry && a.want === null && !a.playing) a.want = k;
+    if (a.want === null && a.version > c.shown) a.want = Math.max(0, a.cur);   // a save came meanwhile
+    if (retry) { setTimeout(function () { pump(c); if (a.playing) advance(c); }, retry); return; }
+    if (a.want !== null) pump(c); else advance(c);
+  }
+
+  function updateAnim(c, s) {
+    const a = controls(c);
+    a.frames = s.frames;
+    a.fps = s.fps;
+    a.version = s.version;
+    a.scrub.max = String(s.frames - 1);
+    if (a.cur < 0) a.cur = s.frame;       // a new page starts where the server's image is
+    if (a.cur > s.frames - 1) a.cur = s.frames - 1;
+    if (a.frames < 2 && a.playing) setPlaying(c, false);
+    if (!a.playing && a.want === null) a.scrub.value = String(a.cur);
+    label(c);
+    if (s.has_frame && s.version > c.shown && a.want === null && !a.busy) ask(c, a.cur);
   }
 
   async function load(s, c) {
@@ -89,15 +261,13 @@ SCRIPT = r"""
       if (c.loading === v) c.loading = 0;   // retry on the next event
       return;
     }
-    if (v <= c.shown) return;               // an older frame finished after a newer one
-    im.className = "frame";
-    im.dataset.version = String(v);
-    if (c.img) c.box.replaceChild(im, c.img); else c.box.insertBefore(im, c.overlay);
-    c.img = im;
+    if (v <= c.shown || c.anim) return;     // an older frame finished after a newer one
+    show(c, im, v);
+    if (c.url) { URL.revokeObjectURL(c.url); c.url = null; }
     c.shown = v;
-    c.ph.hidden = true;
     G.shown[s.id] = v;
-    G.frames.push({ id: s.id, v: v, t: Date.now() });
+    G.cur[s.id] = 0;
+    G.frames.push({ id: s.id, v: v, f: 0, t: Date.now() });
     if (G.frames.length > 1000) G.frames.splice(0, 500);
   }
 
@@ -116,13 +286,17 @@ SCRIPT = r"""
     }
     if (!s.has_frame && !bad) c.ph.textContent = "rendering\u2026";
     if (!s.has_frame && bad) c.ph.textContent = "";
+    const animated = s.frames !== null && s.frames !== undefined;
     let m = s.has_frame ? (s.width + "\u00d7" + s.height + " \u00b7 " + s.ms.toFixed(1) + " ms render"
-                           + " \u00b7 frame " + s.version) : "no image yet";
+                           + (animated ? " \u00b7 " + s.frames + " frames at " + s.fps + " fps \u00b7 version "
+                              : " \u00b7 frame ") + s.version) : "no image yet";
     if (s.status === "rendering") m += " \u00b7 rendering\u2026";
     if (bad) m += " \u00b7 error";
     c.meta.textContent = m;
     c.warns.hidden = s.warnings.length === 0;
     c.warns.textContent = s.warnings.map(function (w) { return "warning: " + w; }).join("\n");
+    if (animated) { updateAnim(c, s); return; }
+    if (c.anim) dropControls(c);
     if (s.has_frame && s.version > c.shown && s.version > c.loading) load(s, c);
   }
 
@@ -156,7 +330,7 @@ def _csp_hash(text: str) -> str:
 CONTENT_SECURITY_POLICY = (
     "default-src 'none'; "
     f"script-src {_csp_hash(SCRIPT)}; style-src {_csp_hash(STYLE)}; "
-    "img-src 'self' data:; connect-src 'self'; base-uri 'none'; form-action 'none'; frame-ancestors 'none'"
+    "img-src 'self' data: blob:; connect-src 'self'; base-uri 'none'; form-action 'none'; frame-ancestors 'none'"
 )
 
 

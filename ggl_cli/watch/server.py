@@ -5,6 +5,10 @@ joined to a filesystem path; nothing of a request reaches the filesystem):
 
 * ``/``                        - the page (:mod:`.page`);
 * ``/frame/<id>.png[?v=N]``    - the newest good frame of scene ``<id>`` (an index), from memory;
+* ``/frame/<id>.png?[v=N&]f=K`` - frame ``K`` of an animated scene's newest good version, from
+  memory when at hand, else rendered by the render thread while the request waits (404 outside
+  the clip, 409 with the diagnostics when that frame does not render, 503 when a newer
+  request for the same scene replaced it); headers ``X-Frame-Version`` and ``X-Frame-Index``;
 * ``/events``                  - server-sent events: the whole state as JSON on every change;
 * ``/state.json``              - the same state, once.
 
@@ -22,13 +26,20 @@ import json
 import re
 import socket
 import threading
+from collections.abc import Callable
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
+from typing import TYPE_CHECKING
 
 from .page import CONTENT_SECURITY_POLICY, page_html
 from .state import WatchState
 
+if TYPE_CHECKING:
+    from .worker import FrameReply
+
+FrameFn = Callable[[int, int], "FrameReply"]     # render_frame(scene id, frame)
+
 FRAME_RE = re.compile(r"/frame/(0|[1-9][0-9]{0,5})\.png")
-QUERY_RE = re.compile(r"(v=[0-9]{1,12})?")
+QUERY_RE = re.compile(r"(?:v=[0-9]{1,12})?|(?:v=[0-9]{1,12}&)?f=(0|[1-9][0-9]{0,6})")
 LOOPBACK_NAMES = {"localhost", "localhost.", "127.0.0.1", "::1", "[::1]"}
 DEFAULT_PORT = 8000
 PORT_TRIES = 100
@@ -57,10 +68,11 @@ class _Server(ThreadingHTTPServer):
     daemon_threads = True
     allow_reuse_address = True
 
-    def __init__(self, addr, handler, state: WatchState, title: str):
+    def __init__(self, addr, handler, state: WatchState, title: str, frames: FrameFn | None = None):
         if ":" in addr[0]:
             self.address_family = socket.AF_INET6
         self.state = state
+        self.frames = frames
         self.title = title
         self.page = page_html(title)
         self.check_host = is_loopback(addr[0])
@@ -135,15 +147,36 @@ class Handler(BaseHTTPRequestHandler):
             self._events()
             return
         m = FRAME_RE.fullmatch(path)
-        if m and QUERY_RE.fullmatch(query):
-            frame = self.server.state.frame(int(m.group(1)))
-            if frame is None:
-                self._not_found()
+        q = QUERY_RE.fullmatch(query) if m else None
+        if m and q:
+            scene_id = int(m.group(1))
+            if q.group(1) is not None:
+                self._animation_frame(scene_id, int(q.group(1)))
                 return
-            png, version = frame
-            self._send(200, png, "image/png", {"X-Frame-Version": str(version)})
+            self._send_image(self.server.state.image(scene_id))
             return
         self._not_found()
+
+    def _send_image(self, image) -> None:
+        """A frame from memory (png, version, frame index), or 404 when there is none."""
+        if image is None:
+            self._not_found()
+            return
+        png, version, index = image
+        self._send(200, png, "image/png", {"X-Frame-Version": str(version), "X-Frame-Index": str(index)})
+
+    def _animation_frame(self, scene_id: int, frame: int) -> None:
+        if self.server.frames is None:                  # no render thread: only what is in memory
+            self._send_image(self.server.state.image(scene_id, frame))
+            return
+        reply = self.server.frames(scene_id, frame)
+        if reply.status == 200 and reply.png is not None:
+            self._send(200, reply.png, "image/png", {
+                "X-Frame-Version": str(reply.version), "X-Frame-Index": str(reply.frame),
+                "X-Render-Ms": f"{reply.seconds * 1000:.1f}"})
+            return
+        body = (reply.message or "not found").encode("utf-8", "replace") + b"\n"
+        self._send(reply.status, body, "text/plain; charset=utf-8")
 
     def _events(self) -> None:
         state = self.server.state
@@ -179,10 +212,10 @@ class WatchServer:
     """Binds (``port=None``: 8000 or the next free one; ``0``: any free port) and serves."""
 
     def __init__(self, state: WatchState, host: str = "127.0.0.1", port: int | None = None,
-                 title: str = ""):
+                 title: str = "", frames: FrameFn | None = None):
         self.state = state
         self.host = host
-        self.httpd = _bind(state, host, port, title)
+        self.httpd = _bind(state, host, port, title, frames)
         self.port = int(self.httpd.server_address[1])
         self._thread: threading.Thread | None = None
 
@@ -210,19 +243,19 @@ class WatchServer:
         self.httpd.server_close()
 
 
-def _bind(state: WatchState, host: str, port: int | None, title: str) -> _Server:
+def _bind(state: WatchState, host: str, port: int | None, title: str, frames: FrameFn | None) -> _Server:
     if port is not None:
-        return _Server((host, port), Handler, state, title)
+        return _Server((host, port), Handler, state, title, frames)
     last: OSError | None = None
     for p in range(DEFAULT_PORT, DEFAULT_PORT + PORT_TRIES):
         try:
-            return _Server((host, p), Handler, state, title)
+            return _Server((host, p), Handler, state, title, frames)
         except OSError as exc:
             if exc.errno not in (errno.EADDRINUSE, errno.EACCES):
                 raise
             last = exc
     try:
-        return _Server((host, 0), Handler, state, title)
+        return _Server((host, 0), Handler, state, title, frames)
     except OSError:
         raise (last or OSError("no free port")) from None
 

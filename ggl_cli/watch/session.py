@@ -67,7 +67,8 @@ class WatchSession:
 
     def start(self) -> WatchSession:
         title = str(self.target)
-        self.server = WatchServer(self.state, self.host, self.port, title=title)   # fail early
+        self.server = WatchServer(self.state, self.host, self.port, title=title,   # fail early
+                                  frames=self.worker.render_frame)
         self.server.start()
         self.worker.start()
         self.worker.request(range(len(self.state.slots)))

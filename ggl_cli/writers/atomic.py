@@ -42,3 +42,43 @@ def write_bytes_atomic(path: str | Path, data: bytes, make_parents: bool = False
     with atomic_file(path, make_parents) as fh:
         fh.write(data)
     return Path(path)
+
+
+def temp_name(path: str | Path) -> Path:
+    """A new, empty temp file beside ``path``, named like :func:`atomic_file`'s
+    (``.<name>.<random>.tmp``), for a writer that needs a file name rather than a file object
+    (ffmpeg). Finish with :func:`commit_temp` or remove it."""
+    target = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+    os.close(fd)
+    return Path(tmp)
+
+
+def commit_temp(tmp: str | Path, path: str | Path) -> Path:
+    """Make a finished temp file from :func:`temp_name` the file ``path``: fsync, the usual
+    permissions for new files, then ``os.replace`` (atomic in one folder)."""
+    fd = os.open(tmp, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)
+    os.replace(tmp, path)
+    return Path(path)
+
+
+def discard_temp(tmp: str | Path | None) -> None:
+    """Remove an unfinished temp file from :func:`temp_name` (gone already is fine)."""
+    if tmp is not None:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+
+
+def temp_pattern(name: str) -> str:
+    """The glob of the temp files :func:`atomic_file` and :func:`temp_name` make for files
+    whose names match ``name`` (itself a glob): ``.<name>.*.tmp``."""
+    return f".{name}.*.tmp"

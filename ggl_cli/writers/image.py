@@ -17,6 +17,10 @@ STILL_EXTENSIONS = (".png", ".jpg", ".jpeg")
 #: Text chunks written first, in this order (then any others, sorted): what an image records.
 PNG_TEXT_ORDER = ("renderer", "gl_version", "ggl_version", "scene")
 PNG_COMPRESS_LEVEL = 6      # fixed: changing it changes the bytes of every golden
+#: zlib level of the frames of an animated scene (a sequence's, and a still of one of its
+#: frames): 2.3x faster to encode than level 6 for about 12% more bytes (Blender's default
+#: PNG compression, 15%, is about as light).
+FRAME_COMPRESS_LEVEL = 1
 
 
 def png_text_items(meta: Mapping[str, object] | None) -> list[tuple[str, str]]:
@@ -35,8 +39,9 @@ def png_text_items(meta: Mapping[str, object] | None) -> list[tuple[str, str]]:
     return items
 
 
-def encode_png(pixels: np.ndarray, metadata: Mapping[str, object] | None = None) -> bytes:
-    """Deterministic PNG bytes (no timestamps, fixed chunk order and zlib level) of a uint8
+def encode_png(pixels: np.ndarray, metadata: Mapping[str, object] | None = None,
+               level: int = PNG_COMPRESS_LEVEL) -> bytes:
+    """Deterministic PNG bytes (no timestamps, fixed chunk order and zlib ``level``) of a uint8
     (H, W, 3|4) image, with ``metadata`` as text chunks."""
     from PIL import Image, PngImagePlugin
     a = np.ascontiguousarray(pixels)
@@ -45,7 +50,7 @@ def encode_png(pixels: np.ndarray, metadata: Mapping[str, object] | None = None)
         info.add_text(k, v)
     buf = io.BytesIO()
     Image.fromarray(a, "RGBA" if a.ndim == 3 and a.shape[2] == 4 else "RGB").save(
-        buf, format="PNG", pnginfo=info, compress_level=PNG_COMPRESS_LEVEL, optimize=False)
+        buf, format="PNG", pnginfo=info, compress_level=level, optimize=False)
     return buf.getvalue()
 
 
