@@ -81,7 +81,28 @@ def _fast_render(opts: dict) -> int:
         return report(exc)
 
 
+#: Set (to anything) to let pydantic load its plugins in the ``ggl`` executable.
+PLUGINS_ENV = "GGL_PYDANTIC_PLUGINS"
+
+
+def skip_pydantic_plugins() -> None:
+    """The ``ggl`` process loads no pydantic plugins: ggl's models need none, and finding them
+    (pydantic's ``plugin._loader`` reads every installed package's entry points through
+    ``importlib.metadata``) costs about 20 ms of every start. Same effect as
+    ``PYDANTIC_DISABLE_PLUGINS=__all__`` without importing the loader; only for this
+    executable (a library user's process, e.g. the pytest plugin's, is left alone)."""
+    import os
+    import types
+    name = "pydantic.plugin._loader"
+    if os.environ.get(PLUGINS_ENV) or name in sys.modules:
+        return
+    stub = types.ModuleType(name, "ggl: no pydantic plugins in the ggl executable (see ggl_cli.cli.entry)")
+    stub.get_plugins = lambda: ()          # type: ignore[attr-defined]
+    sys.modules[name] = stub
+
+
 def main() -> None:
+    skip_pydantic_plugins()
     from .common import echo, exit_on_sigterm, quiet_blas
     quiet_blas()
     opts = parse_fast_render(sys.argv[1:])

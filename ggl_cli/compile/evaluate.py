@@ -19,15 +19,16 @@ import operator
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from itertools import chain
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..motion import rigs
-from ..motion import tracks as tr
-from ..particles.emitter import Emitter, resolve
 from ..schema import models as m
 from ..schema.validate import ParsedScene
+
+if TYPE_CHECKING:                 # imported where used: a still scene without them never loads them
+    from ..motion import tracks as tr
+    from ..particles.emitter import Emitter
 
 
 @dataclass(frozen=True, eq=False)
@@ -124,7 +125,11 @@ def emitters(parsed: ParsedScene) -> tuple[Emitter, ...]:
     """The scene's particle systems with their presets resolved, once per parsed scene."""
     out = parsed.memo.get("emitters")
     if out is None:
-        out = parsed.memo["emitters"] = tuple(resolve(p, i) for i, p in enumerate(parsed.scene.particles or ()))
+        out = ()
+        if parsed.scene.particles:
+            from ..particles.emitter import resolve
+            out = tuple(resolve(p, i) for i, p in enumerate(parsed.scene.particles))
+        parsed.memo["emitters"] = out
     return out
 
 
@@ -138,7 +143,11 @@ def tracks_of(parsed: ParsedScene) -> tuple[tr.Compiled, ...]:
     """The scene's animation tracks as arrays, once per parsed scene."""
     out = parsed.memo.get("tracks")
     if out is None:
-        out = parsed.memo["tracks"] = tr.compile_tracks(parsed.scene)
+        out = ()
+        if parsed.scene.animation is not None and parsed.scene.animation.tracks:
+            from ..motion.tracks import compile_tracks
+            out = compile_tracks(parsed.scene)
+        parsed.memo["tracks"] = out
     return out
 
 
@@ -196,9 +205,10 @@ def evaluate(parsed: ParsedScene, t: float, frame: int = 0) -> Instant:
     systems = emitters(parsed)
     tracks = tracks_of(parsed)
     if tracks:
+        from ..motion.tracks import sample
         by_kind: dict[str, list[tuple[tr.Compiled, np.ndarray]]] = {}
         for track in tracks:
-            by_kind.setdefault(track.target.kind, []).append((track, tr.sample(track, t)))
+            by_kind.setdefault(track.target.kind, []).append((track, sample(track, t)))
         if "objects" in by_kind:
             table = _apply_objects(table, by_kind["objects"])
         cam_update = {track.target.key: _value(track, v) for track, v in by_kind.get("camera", ())}
@@ -227,7 +237,9 @@ def evaluate(parsed: ParsedScene, t: float, frame: int = 0) -> Instant:
                 i = named[track.target.name]
                 sys_list[i] = _apply_emitter(sys_list[i], track.target.key, v, track.scalar)
             systems = tuple(sys_list)
-    camera = rigs.camera_at(camera, t, scene.animation, table)
+    if camera.rig is not None:
+        from ..motion.rigs import camera_at
+        camera = camera_at(camera, t, scene.animation, table)
     return Instant(time=t, frame=frame, output=scene.output, camera=camera, lights=lights,
                    materials=materials, ground=scene.ground, objects=table,
                    skybox=scene.skybox, fog=scene.fog, particles=systems)

@@ -18,7 +18,6 @@ A new feature is a producer module with a ``produce(builder)`` function listed i
 from __future__ import annotations
 
 from ..assets.library import AssetLibrary
-from ..motion.framing import frame_instant
 from ..renderlist import RenderList
 from ..schema.validate import ParsedScene
 from . import batching, ground, objects, output, particles, shadows, skybox
@@ -34,6 +33,7 @@ PRODUCERS = (objects.produce, ground.produce, skybox.produce, particles.produce)
 def compile_frame(parsed: ParsedScene, library: AssetLibrary, frame: int = 0) -> RenderList:
     inst = evaluate(parsed, frame_time(parsed.scene, frame), frame)
     if inst.camera.frame is not None:
+        from ..motion.framing import frame_instant
         inst = frame_instant(inst, parsed, library)
     b = FrameBuilder(parsed=parsed, library=library, instant=inst,
                      camera=camera_data(inst.camera, inst.output.width, inst.output.height),

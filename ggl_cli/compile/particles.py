@@ -17,12 +17,11 @@ too) at the scene line that names it.
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..errors import AssetError, Diagnostic, SceneError
-from ..particles import simulate
-from ..particles.emitter import Emitter, reach
 from ..renderlist import (
     MAX_LIGHTS,
     PARTICLE_LAYOUT,
@@ -36,6 +35,9 @@ from ..renderlist import (
 from .batching import DISTANCE_DECIMALS, TRANSPARENT
 from .builder import FrameBuilder
 from .culling import frustum_planes, spheres_visible
+
+if TYPE_CHECKING:
+    from ..particles.emitter import Emitter
 
 #: How each blend mode draws: depth-tested, no depth writes, both faces.
 STATES = {"additive": RenderState(depth_test=True, depth_write=False, cull="none", blend="additive"),
@@ -68,12 +70,14 @@ def sprite(b: FrameBuilder, e: Emitter, index: int) -> TextureRef | None:
 
 def bounding_sphere(e: Emitter) -> np.ndarray:
     """(4,) the sphere no particle's quad leaves: ``reach`` plus half a quad's diagonal."""
+    from ..particles.emitter import reach
     corner = max(e.size, e.size_end) * 0.5 * np.sqrt(2.0)
     return np.array([*e.position, reach(e) + corner], np.float64)
 
 
 def item(b: FrameBuilder, e: Emitter, index: int) -> DrawItem | None:
     """The draw item of system ``e`` at the frame's time (None when no particle is alive)."""
+    from ..particles import simulate
     tex = sprite(b, e, index)
     rows = simulate.instance_data(e, b.instant.time)
     if not len(rows):

@@ -639,12 +639,5 @@ def load_png(path: str | Path) -> np.ndarray:
 
 def png_bytes(image: np.ndarray, compress_level: int = 6) -> bytes:
     """Encode an image as PNG bytes (deterministic: no metadata, fixed compression)."""
-    import io
-
-    from PIL import Image
-
-    a = as_image(image)
-    buf = io.BytesIO()
-    Image.fromarray(a, "RGBA" if a.shape[2] == 4 else "RGB").save(
-        buf, format="PNG", compress_level=compress_level, optimize=False)
-    return buf.getvalue()
+    from ggl_cli.writers.image import encode_png
+    return encode_png(as_image(image), None, level=compress_level)

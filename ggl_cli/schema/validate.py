@@ -161,10 +161,11 @@ def _semantic_diagnostics(scene: m.Scene, marks: Marks, path: Path) -> list[Diag
         for i, name in enumerate(cam.frame):
             check_object(name, ("camera", "frame", i), "frame")
 
-    from ..motion.tracks import problems as track_problems
-    for loc, msg in track_problems(scene):
-        add(loc, msg)
     anim = scene.animation
+    if anim is not None and anim.tracks:
+        from ..motion.tracks import problems as track_problems
+        for loc, msg in track_problems(scene):
+            add(loc, msg)
     if scene.test is not None and scene.test.frames is not None:
         count = anim.frame_count if anim is not None else 1
         for i, k in enumerate(scene.test.frames):

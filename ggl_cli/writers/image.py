@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import io
+import struct
+import zlib
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -16,7 +18,7 @@ STILL_EXTENSIONS = (".png", ".jpg", ".jpeg")
 
 #: Text chunks written first, in this order (then any others, sorted): what an image records.
 PNG_TEXT_ORDER = ("renderer", "gl_version", "ggl_version", "scene")
-PNG_COMPRESS_LEVEL = 6      # fixed: changing it changes the bytes of every golden
+PNG_COMPRESS_LEVEL = 6      # fixed: changing it (or the encoder) changes the bytes of every golden
 #: zlib level of the frames of an animated scene (a sequence's, and a still of one of its
 #: frames): 2.3x faster to encode than level 6 for about 12% more bytes (Blender's default
 #: PNG compression, 15%, is about as light).
@@ -39,19 +41,48 @@ def png_text_items(meta: Mapping[str, object] | None) -> list[tuple[str, str]]:
     return items
 
 
+def _chunk(kind: bytes, data: bytes) -> bytes:
+    return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
+
+
+def _text_chunk(key: str, value: str) -> bytes:
+    """tEXt when the value is Latin-1 (what Pillow writes too), else an uncompressed iTXt."""
+    try:
+        return _chunk(b"tEXt", key.encode("latin-1") + b"\0" + value.encode("latin-1"))
+    except UnicodeEncodeError:
+        return _chunk(b"iTXt", key.encode("latin-1") + b"\0\0\0\0\0" + value.encode("utf-8"))
+
+
+#: Rows deflated at once: bounds the filtered copy of a huge image.
+_ROWS = 256
+
+
 def encode_png(pixels: np.ndarray, metadata: Mapping[str, object] | None = None,
                level: int = PNG_COMPRESS_LEVEL) -> bytes:
-    """Deterministic PNG bytes (no timestamps, fixed chunk order and zlib ``level``) of a uint8
-    (H, W, 3|4) image, with ``metadata`` as text chunks."""
-    from PIL import Image, PngImagePlugin
-    a = np.ascontiguousarray(pixels)
-    info = PngImagePlugin.PngInfo()
-    for k, v in png_text_items(metadata):
-        info.add_text(k, v)
-    buf = io.BytesIO()
-    Image.fromarray(a, "RGBA" if a.ndim == 3 and a.shape[2] == 4 else "RGB").save(
-        buf, format="PNG", pnginfo=info, compress_level=level, optimize=False)
-    return buf.getvalue()
+    """Deterministic PNG bytes (no timestamps, fixed chunk order, filter None on every row,
+    zlib ``level``) of a uint8 (H, W, 3|4) image, with ``metadata`` as text chunks before the
+    image data. Written with zlib directly: it needs no Pillow import (about 20 ms of every
+    ``ggl render``) and encodes rendered images about 2.5x faster than Pillow's adaptive
+    filters; files come out between about 15% smaller and 50% larger (renders have large flat
+    areas, where filters gain little)."""
+    a = np.ascontiguousarray(pixels, np.uint8)
+    if a.ndim != 3 or a.shape[2] not in (3, 4):
+        raise ValueError(f"encode_png needs a (height, width, 3 or 4) uint8 image, got shape {a.shape}")
+    h, w, c = a.shape
+    out = [b"\x89PNG\r\n\x1a\n",
+           _chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2 if c == 3 else 6, 0, 0, 0))]
+    out += [_text_chunk(k, v) for k, v in png_text_items(metadata)]
+    deflate = zlib.compressobj(level)
+    data = []
+    rows = a.reshape(h, w * c)
+    for first in range(0, h, _ROWS):
+        block = rows[first:first + _ROWS]
+        filtered = np.zeros((len(block), 1 + w * c), np.uint8)     # filter byte 0: None
+        filtered[:, 1:] = block
+        data.append(deflate.compress(filtered.tobytes()))
+    data.append(deflate.flush())
+    out += [_chunk(b"IDAT", b"".join(data)), _chunk(b"IEND", b"")]
+    return b"".join(out)
 
 
 def encode_image(pixels: np.ndarray, suffix: str, metadata: dict[str, str] | None = None) -> bytes:
