@@ -10,7 +10,7 @@ The baseline, timed in the same run with a warm Renderer of its own: a direct re
 encode of the same scene with the same edits (what ``ggl render`` costs without process start).
 The ratio says what watching adds (debounce, file event, HTTP, decode). Target: median <= 300 ms.
 
-Scene: a copy of ``scenes/showcase.yaml`` (asset paths made absolute) when it renders here,
+Scene: a copy of ``scenes/showcase.yaml`` (file paths made absolute) when it renders here,
 else of ``/tmp/t/s.yaml``, else a built-in copy of that small scene; always at 640x480.
 
 Run: .venv/bin/python benchmarks/bench_watch_latency.py [-n 15] [--scene PATH] [--json]
@@ -71,25 +71,14 @@ def edited(data: dict, i: int) -> str:
 
 
 def absolute_assets(data: dict, base: Path) -> dict:
-    """Make the scene's relative mesh and texture paths absolute, so a copy renders anywhere."""
-    def fix(rel):
-        if not isinstance(rel, str):
-            return rel
-        p = Path(rel).expanduser()
-        return rel if p.is_absolute() else str((base / p).resolve())
-
-    for mat in (data.get("materials") or {}).values():
-        if isinstance(mat, dict) and mat.get("texture"):
-            mat["texture"] = fix(mat["texture"])
-
-    def walk(objs):
-        for obj in objs or []:
-            if isinstance(obj, dict):
-                mesh = obj.get("mesh")
-                if isinstance(mesh, str) and ("." in Path(mesh).name or "/" in mesh):
-                    obj["mesh"] = fix(mesh)
-                walk(obj.get("children"))
-    walk(data.get("objects"))
+    """Make every file path the scene names (``io.scene_files.declared_files``: meshes,
+    textures, skybox images, particle sprites) absolute, so a copy renders anywhere."""
+    from ggl_cli.io.scene_files import declared_files
+    for f in declared_files(data, base):
+        node = data
+        for part in f.loc[:-1]:
+            node = node[part]
+        node[f.loc[-1]] = str(Path(f.path).expanduser().resolve())
     return data
 
 
