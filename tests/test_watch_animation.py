@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import watch_scene_text as still_text
+from test_watch_browser import PIXELS_JS
 from test_watch_server import SSE, get, png_pixels, scene, version_at_least, write
 
 from ggl_cli.watch.session import WatchSession
@@ -209,18 +210,6 @@ def test_frame_requests_do_not_queue(watch, anim_file, renderer):
 
 # -- browser ---------------------------------------------------------------------------------
 
-PIXELS_JS = """
-(id) => {
-  const img = document.querySelector(`section[data-scene="${id}"] img.frame`);
-  const c = document.createElement('canvas');
-  c.width = img.naturalWidth; c.height = img.naturalHeight;
-  const g = c.getContext('2d');
-  g.drawImage(img, 0, 0);
-  const d = g.getImageData(0, 0, c.width, c.height).data;
-  return {f: Number(img.dataset.frame), v: Number(img.dataset.version), w: c.width, h: c.height,
-          data: Array.from(d)};
-}
-"""
 
 SCRUB_JS = """
 (k) => {

@@ -60,7 +60,8 @@ PIXELS_JS = """
   const g = c.getContext('2d');
   g.drawImage(img, 0, 0);
   const d = g.getImageData(0, 0, c.width, c.height).data;
-  return {v: Number(img.dataset.version), w: c.width, h: c.height, data: Array.from(d)};
+  return {f: Number(img.dataset.frame), v: Number(img.dataset.version), w: c.width, h: c.height,
+          data: Array.from(d)};
 }
 """
 

@@ -24,6 +24,7 @@ import numpy as np
 from ..errors import AssetError, Diagnostic, SceneError
 from ..renderlist import (
     MAX_LIGHTS,
+    NO_INSTANCES,
     PARTICLE_LAYOUT,
     CulledObject,
     DrawItem,
@@ -75,8 +76,9 @@ def bounding_sphere(e: Emitter) -> np.ndarray:
     return np.array([*e.position, reach(e) + corner], np.float64)
 
 
-def item(b: FrameBuilder, e: Emitter, index: int) -> DrawItem | None:
-    """The draw item of system ``e`` at the frame's time (None when no particle is alive)."""
+def item(b: FrameBuilder, e: Emitter, index: int, sphere: np.ndarray) -> DrawItem | None:
+    """The draw item of system ``e`` (its :func:`bounding_sphere` ``sphere``) at the frame's
+    time (None when no particle is alive)."""
     from ..particles import simulate
     tex = sprite(b, e, index)
     rows = simulate.instance_data(e, b.instant.time)
@@ -90,13 +92,13 @@ def item(b: FrameBuilder, e: Emitter, index: int) -> DrawItem | None:
     xyz = np.ascontiguousarray(rows[:, :3].T)      # (3, n): reducing rows of it is fast
     mid = 0.5 * (xyz.min(axis=1).astype(np.float64) + xyz.max(axis=1).astype(np.float64))
     dist = round(float(np.linalg.norm(mid - eye)), DISTANCE_DECIMALS)
-    sphere = bounding_sphere(e).astype(np.float32)[None]
-    sphere.setflags(write=False)
+    bounds = sphere.astype(np.float32)[None]
+    bounds.setflags(write=False)
     key = program(e)
     textures = () if tex is None else (TextureBinding(SPRITE_SLOT, "u_sprite", tex),)
     content = ("", 0, 0, key.defines, repr(replace(e, name="")), repr(PARTICLE_LAYOUT))
     return DrawItem(names=(e.name,), mesh=None, program=key, state=STATES[e.blend],
-                    transforms=np.eye(4, dtype=np.float32)[None], bounds=sphere, layout=PARTICLE_LAYOUT,
+                    transforms=NO_INSTANCES, bounds=bounds, layout=PARTICLE_LAYOUT,
                     textures=textures, vertex_count=6, instance_data=rows,
                     sort_key=(TRANSPARENT, -dist, content, b"", b""))
 
@@ -107,9 +109,10 @@ def produce(b: FrameBuilder) -> None:
         return
     planes = frustum_planes(b.camera.view_projection)
     for index, e in enumerate(systems):
-        if not spheres_visible(planes, bounding_sphere(e))[0]:
+        sphere = bounding_sphere(e)
+        if not spheres_visible(planes, sphere)[0]:
             b.culled.append(CulledObject(e.name))
             continue
-        it = item(b, e, index)
+        it = item(b, e, index, sphere)
         if it is not None:
             b.transparent.append(it)

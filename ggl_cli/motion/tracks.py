@@ -91,16 +91,8 @@ class Compiled:
 
 # -- targets ---------------------------------------------------------------------------------
 
-def _walk(objects) -> list[m.SceneObject]:
-    out = []
-    for o in objects:
-        out.append(o)
-        out.extend(_walk(o.children))
-    return out
-
-
 def _names(scene: m.Scene) -> dict[str, dict[str, Any]]:
-    objects = {o.name: o for o in _walk(scene.objects) if o.name is not None}
+    objects = {o.name: o for o, _ in m.iter_objects(scene.objects) if o.name is not None}
     lights = {lt.name: lt for lt in scene.lights if lt.name is not None}
     systems = {p.name: p for p in scene.particles or () if p.name is not None}
     return {"objects": objects, "lights": lights, "materials": dict(scene.materials), "particles": systems}

@@ -312,6 +312,15 @@ class SceneObject(Strict):
         return v
 
 
+def iter_objects(objects: list[SceneObject], loc: tuple = ("objects",)):
+    """Every object of a tree in pre-order with its location in the scene (``("objects", 0,
+    "children", 1)``)."""
+    for i, obj in enumerate(objects):
+        here = loc + (i,)
+        yield obj, here
+        yield from iter_objects(obj.children, here + ("children",))
+
+
 #: Skybox face names: the canonical six and their aliases (CONTRACT.md, "Skybox").
 SKYBOX_FACES = ("px", "nx", "py", "ny", "pz", "nz")
 SKYBOX_ALIASES = {"right": "px", "left": "nx", "top": "py", "bottom": "ny", "back": "pz", "front": "nz"}

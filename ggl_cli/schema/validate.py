@@ -42,13 +42,6 @@ class ParsedScene:
         return resolve_relative(self.base_dir, rel)
 
 
-def _iter_objects(objs: list[m.SceneObject], loc: Loc):
-    for i, obj in enumerate(objs):
-        here = loc + (i,)
-        yield obj, here
-        yield from _iter_objects(obj.children, here + ("children",))
-
-
 def _written_face(loc: Loc, marks: Marks) -> Loc:
     """A skybox face's location as the file writes it: the validated scene names faces px ..
     nz, the file may use an alias (front, right...)."""
@@ -111,7 +104,7 @@ def _semantic_diagnostics(scene: m.Scene, marks: Marks, path: Path) -> list[Diag
         check_material(scene.ground.material, ("ground", "material"))
 
     names: dict[str, Loc] = {}
-    for obj, loc in _iter_objects(scene.objects, ("objects",)):
+    for obj, loc in m.iter_objects(scene.objects):
         check_material(obj.material, loc + ("material",))
         if obj.name is not None:
             if obj.name in names:
