@@ -87,6 +87,29 @@ def soft_spots(size: int = 128) -> np.ndarray:
     return (np.clip(np.concatenate([rgb, alpha[..., None]], -1), 0, 1) * 255 + 0.5).astype(np.uint8)
 
 
+def logo(size: int = 64, supersample: int = 4) -> np.ndarray:
+    """RGBA overlay sprite (scenes/overlay.yaml): an opaque disc, orange at the top to magenta
+    at the bottom, with a white ring and a white play triangle, inside a half-transparent dark
+    halo; numpy only (4 x 4 samples per pixel), so the same pixels everywhere."""
+    n = size * supersample
+    y, x = (np.mgrid[0:n, 0:n] + 0.5) / n * 2.0 - 1.0          # -1..1, y down
+    r = np.hypot(x, y)
+    disc = r < 0.78
+    ring = (r > 0.58) & (r < 0.66)
+    tri = (x > -0.22) & (np.abs(y) < 0.62 * (0.38 - x) / 0.6) & (x < 0.38)
+    t = (y + 1.0) / 2.0
+    rgb = np.stack([1.0 - 0.1 * t, 0.55 - 0.4 * t, 0.1 + 0.55 * t], -1)
+    rgb[ring | tri] = (1.0, 1.0, 1.0)
+    halo = (r >= 0.78) & (r < 0.98)
+    rgb[halo] = (0.05, 0.05, 0.1)
+    alpha = np.where(disc, 1.0, np.where(halo, 0.45, 0.0))
+    img = np.concatenate([rgb * alpha[..., None], alpha[..., None]], -1)       # premultiplied, to average
+    img = img.reshape(size, supersample, size, supersample, 4).mean(axis=(1, 3))
+    a = img[..., 3:]
+    img[..., :3] = np.where(a > 0, img[..., :3] / np.maximum(a, 1e-9), 0.0)
+    return (np.clip(img, 0, 1) * 255 + 0.5).astype(np.uint8)
+
+
 # -- skyboxes (assets/textures/skybox): faces px nx py ny pz nz as CONTRACT.md "Skybox" orients them
 SKY_FACES = ("px", "nx", "py", "ny", "pz", "nz")
 #: (forward, up) of each face's view; the face's right is forward x up
@@ -226,7 +249,8 @@ def main() -> None:
     meshes = ROOT / "meshes"
     meshes.mkdir(exist_ok=True)
     for name, img in (("checker", checker()), ("uv_grid", uv_grid()), ("bricks", bricks()),
-                      ("marble", marble()), ("leaf", leaf()), ("soft_spots", soft_spots())):
+                      ("marble", marble()), ("leaf", leaf()), ("soft_spots", soft_spots()),
+                      ("logo", logo())):
         Image.fromarray(img).save(tex / f"{name}.png", optimize=False, compress_level=9)
     (meshes / "torus_knot.obj").write_text(torus_knot_obj(), encoding="utf-8")
     write_skybox(tex / "skybox", "sky", sky_faces())

@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import subprocess
 import sys
 import tempfile
 import time
@@ -41,27 +40,15 @@ from ggl_cli.pipeline import Renderer, load_scene  # noqa: E402
 from ggl_cli.sequence.plan import plan_output  # noqa: E402
 from ggl_cli.sequence.run import Options, run_sequence  # noqa: E402
 
+sys.path.insert(0, str(ROOT / "benchmarks"))
+from _proc import ggl, write_scene  # noqa: E402
+
 
 def scene_file(tmp: Path, frames: int, width: int, height: int) -> Path:
     data = yaml.safe_load((ROOT / "scenes" / "showcase.yaml").read_text(encoding="utf-8"))
     data["output"].update(width=width, height=height)
     data["animation"] = {"fps": 24, "frames": frames}
-    (tmp / "scenes").mkdir(exist_ok=True)
-    if not (tmp / "assets").exists():
-        (tmp / "assets").symlink_to(ROOT / "assets")
-    path = tmp / "scenes" / f"showcase_{frames}.yaml"
-    path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
-    return path
-
-
-def ggl(*args, cwd: Path) -> float:
-    t = time.perf_counter()
-    r = subprocess.run([sys.executable, "-m", "ggl_cli.cli.main", *map(str, args)], cwd=cwd,
-                       capture_output=True, text=True)
-    seconds = time.perf_counter() - t
-    if r.returncode != 0:
-        raise SystemExit(f"ggl {' '.join(map(str, args))} failed ({r.returncode}): {r.stderr}")
-    return seconds
+    return write_scene(tmp, f"showcase_{frames}.yaml", data)
 
 
 def png_frames(tmp: Path, frames: int, chunk: int, size: tuple[int, int]) -> dict:

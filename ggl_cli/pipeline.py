@@ -11,6 +11,7 @@ validating a scene (``ggl check``) never touches OpenGL.
 from __future__ import annotations
 
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -19,7 +20,7 @@ import numpy as np
 
 from .assets.library import AssetLibrary
 from .errors import Diagnostic, OptionError, SceneError, Warnings
-from .renderlist import RenderList
+from .renderlist import RenderList, overlay_image_keys
 from .schema.validate import ParsedScene, parse_scene_file
 
 if TYPE_CHECKING:
@@ -35,6 +36,9 @@ class RenderResult:
     seconds: float
     scene: ParsedScene
     asset_files: list[Path] = field(default_factory=list)
+    aovs: dict[str, np.ndarray] = field(default_factory=dict)   # --aov arrays (writers/aov.py), by name
+    shot: int | None = None          # a scene with shots: the frame's shot (0-based; composition/shots.py)
+    released: dict[str, int] | None = None   # what was freed before it, when it starts another shot
 
     @property
     def width(self) -> int:
@@ -66,15 +70,19 @@ def load_scene(path: str | Path) -> ParsedScene:
     return parse_scene_file(path)
 
 
-def compile_scene(parsed: ParsedScene, library: AssetLibrary, frame: int = 0) -> RenderList:
+def compile_scene(parsed: ParsedScene, library: AssetLibrary, frame: int = 0,
+                  aovs: tuple[str, ...] = ()) -> RenderList:
     from .compile import compile_frame
-    return compile_frame(parsed, library, frame=frame)
+    return compile_frame(parsed, library, frame=frame, aovs=aovs)
 
 
 def check_scene(path: str | Path, strict: bool = False, use_cache: bool = True) -> tuple[ParsedScene, list[Diagnostic]]:
     """Validate the scene and load every asset it references on the CPU; no GPU needed."""
     parsed = load_scene(path)
     library = AssetLibrary(warnings=Warnings(strict=strict), use_disk_cache=use_cache)
+    if parsed.scene.shots:               # every shot's scene and assets
+        from .composition.shots import check_shots
+        check_shots(parsed, library)
     rl = compile_scene(parsed, library)
     for key in rl.textures:
         library.image(key)
@@ -96,6 +104,7 @@ class Renderer:
         from .gpu.refcache import budget_bytes  # no OpenGL: a bad GGL_GPU_CACHE_MB fails here
         self.gpu_cache_mb = budget_bytes(gpu_cache_mb) / 2 ** 20     # resolved once
         self._executor: Executor | None = None
+        self._shot: tuple | None = None   # ((scene path, text), shot index) of the last shot rendered
 
     @property
     def executor(self) -> Executor:
@@ -107,11 +116,18 @@ class Renderer:
     def gpu_info(self):
         return self.executor.info
 
-    def render(self, scene: str | Path | ParsedScene, frame: int = 0) -> RenderResult:
+    def render(self, scene: str | Path | ParsedScene, frame: int = 0,
+               overlay_values: Mapping[str, object] | None = None, aovs: tuple[str, ...] = ()) -> RenderResult:
+        """Render one frame. ``overlay_values`` override the values that fill the overlay texts'
+        placeholders (``frame``: ``frame``, ``time``: the frame's time, ``shot``: empty). ``aovs``: extra outputs
+        (``writers.aov.AOV_NAMES``) read back into ``RenderResult.aovs``."""
         t0 = time.perf_counter()
         self.warnings.items.clear()
         parsed = scene if isinstance(scene, ParsedScene) else load_scene(scene)
-        rl = compile_scene(parsed, self.library, frame=frame)
+        if parsed.scene.shots:            # the shot's own scene at the shot's frame
+            from .composition.shots import render_shot
+            return render_shot(self, parsed, frame, aovs=aovs, overlay_values=overlay_values)
+        rl = compile_scene(parsed, self.library, frame=frame, aovs=aovs)
         for key in rl.textures:           # decode images before touching the GPU (errors first)
             self.library.image(key)
         check_output_limits(parsed, self.executor.info)
@@ -122,10 +138,15 @@ class Renderer:
             raise SceneError(Diagnostic(str(parsed.path), line, col, "output",
                                         exc.diagnostics[0].message)) from None
         files = asset_files(parsed, self.library, rl)
-        self.library.retain_only(set(rl.meshes), set(rl.textures))
-        return RenderResult(pixels=out.pixels, renderlist=rl, stats=out.stats,
+        pixels = out.pixels
+        if rl.overlay:                    # 2D layers over everything (CONTRACT.md "Composition")
+            from .composition.overlay import composite
+            pixels = composite(pixels, rl.overlay, self.library,
+                               {"frame": frame, "time": rl.time, "shot": "", **(overlay_values or {})})
+        self.library.retain_only(set(rl.meshes), set(rl.textures) | set(overlay_image_keys(rl.overlay)))
+        return RenderResult(pixels=pixels, renderlist=rl, stats=out.stats,
                             warnings=list(self.warnings.items), seconds=time.perf_counter() - t0,
-                            scene=parsed, asset_files=files)
+                            scene=parsed, asset_files=files, aovs=out.aovs)
 
     def trim(self) -> int:
         """Free what the last render did not use: idle GPU objects and CPU copies. Returns how

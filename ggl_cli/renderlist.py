@@ -160,7 +160,7 @@ class MaterialParams:
     specular: Vec3
     shininess: float
     emissive: Vec3
-    texture: TextureRef | None = None
+    texture: TextureRef | TargetRef | None = None     # TargetRef: an offscreen view (``texture: target:<name>``)
     uv_scale: tuple[float, float] = (1.0, 1.0)
     uv_offset: tuple[float, float] = (0.0, 0.0)
     opacity: float = 1.0
@@ -330,11 +330,13 @@ class TargetDesc:
     samples: int = 1
     kind: Literal["2d", "cube"] = "2d"
     sampled_depth: bool = False
+    mipmaps: bool = False            # colour mipmaps built after each pass that writes it (trilinear sampling)
 
     def bytes(self) -> int:
         """GPU memory estimate (for budgets and stats)."""
         per = {"rgba32f": 16, "rgba16f": 8, "rgba8": 4, None: 0}[self.color] + (4 if self.depth else 0)
-        return self.width * self.height * max(1, self.samples) * per * (6 if self.kind == "cube" else 1)
+        size = self.width * self.height * max(1, self.samples) * per * (6 if self.kind == "cube" else 1)
+        return size * 4 // 3 if self.mipmaps else size
 
 
 @dataclass(frozen=True)
@@ -350,7 +352,8 @@ class Pass:
     ``reads`` names the targets whose attachments its items sample; they must be written by
     an earlier pass. ``clear_color`` (RGB or RGBA) and ``clear_depth`` clear first when set.
     ``viewport`` (x, y, width, height, GL convention: from the bottom-left) defaults to the
-    whole target.
+    whole target; ``clear_rect`` (same convention) limits the clear to a rectangle (an inset's
+    border), else the clear covers the whole target.
     """
 
     name: str
@@ -362,6 +365,7 @@ class Pass:
     clear_depth: float | None = None
     face: int | None = None
     viewport: tuple[int, int, int, int] | None = None
+    clear_rect: tuple[int, int, int, int] | None = None
 
     @property
     def camera(self) -> CameraData:
@@ -382,6 +386,41 @@ class CulledObject:
     reason: str = "outside the view frustum"
 
 
+@dataclass(frozen=True)
+class OverlayImage:
+    """An overlay sprite (``composition/overlay.py`` draws it on the read-back 8-bit frame):
+    the image ``key`` (the asset library's) with its top-left pixel at ``position`` (x, y in
+    output pixels from the top-left), resampled by ``scale`` unless 1, times ``opacity``."""
+
+    key: str
+    position: tuple[int, int]
+    scale: float = 1.0
+    opacity: float = 1.0
+
+
+@dataclass(frozen=True)
+class OverlayText:
+    """An overlay text: ``template`` with ``{frame}``, ``{time}``, ``{shot}`` filled per frame,
+    the top-left of its box at ``position``, ``size`` pixels high (em size), in ``color`` (8-bit,
+    already encoded for the output's colour space), from ``font`` (a font file's key,
+    ``path@mtime_ns:size``; None: Pillow's bundled font)."""
+
+    template: str
+    position: tuple[int, int]
+    size: int
+    color: tuple[int, int, int]
+    opacity: float = 1.0
+    font: str | None = None
+
+
+OverlayLayer = OverlayImage | OverlayText
+
+
+def overlay_image_keys(layers: tuple[OverlayLayer, ...]) -> tuple[str, ...]:
+    """The image keys of a frame's overlay sprites."""
+    return tuple(layer.key for layer in layers if isinstance(layer, OverlayImage))
+
+
 @dataclass(frozen=True, eq=False)
 class RenderList:
     width: int
@@ -396,6 +435,10 @@ class RenderList:
     frame: int = 0
     meshes: tuple[str, ...] = field(default=())      # every mesh key used, for prefetch/release
     textures: tuple[str, ...] = field(default=())
+    overlay: tuple[OverlayLayer, ...] = ()           # 2D layers drawn on the read-back frame, in order
+    aovs: tuple[tuple[str, str], ...] = ()           # extra outputs (compile/aov.py): AOV name -> target,
+                                                     # read back as float32 (Frame.aovs)
+    aov_ids: tuple[tuple[str, str], ...] = ()        # the id AOV's colours ("#rrggbb") -> object names
 
     def target(self, name: str) -> TargetDesc:
         for t in self.targets:

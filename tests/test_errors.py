@@ -47,7 +47,7 @@ CASES = {
     "too_many_lights": (many_lights, 3, "too many lights"),
     "unknown_material": (GOOD.replace("{mesh: cube}", "{mesh: cube, material: gold}"), 7, "unknown material 'gold'"),
     "unknown_builtin": (GOOD.replace("mesh: cube", "mesh: cubee"), 7, "did you mean 'cube'"),
-    "not_supported_yet": (GOOD + "shots: [{frames: 4}]\n", 8, "not supported yet"),
+    "shot_without_length": (GOOD + "shots: [{camera: {position: [0, 1, 5]}}]\n", 8, "a shot needs its length"),
     "nan_number": (GOOD.replace("position: [0, 2, 5]", "position: [0, .nan, 5]"), 3, "finite"),
     "missing_camera": ("ggl: 1\nobjects: []\n", 1, "'camera' is missing"),
     "bad_version": (GOOD.replace("ggl: 1", "ggl: 7"), 1, "Input should be 1"),

@@ -28,7 +28,7 @@ def _cases() -> list:
     out = []
     for path in SCENES:
         data = yaml.safe_load(path.read_text(encoding="utf-8"))
-        if "animation" not in data:
+        if "animation" not in data and "shots" not in data:
             out.append(pytest.param(path, None, id=path.stem))
         else:
             out.extend(pytest.param(path, k, id=f"{path.stem}.frame{k}")

@@ -184,6 +184,17 @@ class AssetLibrary:
         for kind, k, _ in list(self._idle(*self._in_use)):
             self._forget(kind, k)
 
+    def release_unused(self, mesh_keys: Collection[str], image_keys: Collection[str]) -> dict[str, int]:
+        """Drop now every CPU copy outside the given keys (built-in meshes stay), in use by the
+        last render or not: for a caller that knows what comes next (shots). Returns how many
+        meshes and images were dropped."""
+        gone = list(self._idle(mesh_keys, image_keys))
+        for kind, k, _ in gone:
+            self._forget(kind, k)
+        self._in_use = (self._in_use[0] & set(mesh_keys), self._in_use[1] & set(image_keys))
+        return {"meshes": sum(kind == "mesh" for kind, _, _ in gone),
+                "images": sum(kind == "image" for kind, _, _ in gone)}
+
     def idle_bytes(self, mesh_keys: Collection[str] = (), image_keys: Collection[str] = ()) -> int:
         """Bytes of the decoded meshes and images outside the given keys (built-ins not counted)."""
         return sum(_nbytes(v) for _, _, v in self._idle(mesh_keys, image_keys))

@@ -57,17 +57,17 @@ def _release_worker() -> None:
         r.release()
 
 
-def _render_sequence(renderer, scene: str) -> Outcome | None:
+def _render_sequence(renderer, scene: str, aovs: tuple[str, ...] = ()) -> Outcome | None:
     """An animated scene: every frame into DIR/<stem>/ (None for a still scene)."""
     from ..pipeline import load_scene
-    from ..sequence.plan import plan_output
+    from ..sequence.plan import clip_of, plan_output
     from ..sequence.run import Options, run_sequence
     parsed = load_scene(scene)
-    if parsed.scene.animation is None:
+    if clip_of(parsed.scene) is None:
         return None
     folder = Path(_WORKER["out_dir"]) / Path(scene).stem
     plan = plan_output(parsed.scene, parsed.path, str(folder) + "/")
-    opts = Options(progress="quiet", interrupt_as_error=False, print_warnings=False)
+    opts = Options(progress="quiet", interrupt_as_error=False, print_warnings=False, aovs=aovs)
     outcome = run_sequence(parsed, plan, opts, renderer=renderer)
     if _WORKER["stats"] and outcome.first is not None:
         from .render_one import print_stats
@@ -75,16 +75,19 @@ def _render_sequence(renderer, scene: str) -> Outcome | None:
     return (scene, 0, f"{folder}/ ({outcome.written} frames)", list(outcome.warnings))
 
 
-def _render_scene(scene: str) -> Outcome:
+def _render_scene(scene: str, aovs: tuple[str, ...] = ()) -> Outcome:
     """Render one scene with this process's renderer; never raises for a scene's problem."""
     from .render_one import render_one_to
     renderer = _WORKER["renderer"]
     target = Path(_WORKER["out_dir"]) / (Path(scene).stem + ".png")
     try:
-        sequence = _render_sequence(renderer, scene)
+        sequence = _render_sequence(renderer, scene, aovs)
         if sequence is not None:
             return sequence
-        warnings = render_one_to(renderer, Path(scene), target, _WORKER["stats"])
+        if aovs:
+            warnings = render_one_to(renderer, Path(scene), target, _WORKER["stats"], aovs)
+        else:                                  # (the call tests stand in for, unchanged)
+            warnings = render_one_to(renderer, Path(scene), target, _WORKER["stats"])
         return (scene, 0, str(target), [w.format() for w in warnings])
     except GglError as exc:
         return (scene, exc.exit_code, exc.format(), [])
@@ -97,7 +100,8 @@ def _crashed(scene: str, exc: BaseException) -> Outcome:
                       f"the GL driver may have crashed: try ggl doctor, or --jobs 1", [])
 
 
-def _run_pool(names: list[str], jobs: int, initargs: tuple) -> dict[str, Outcome | BaseException]:
+def _run_pool(names: list[str], jobs: int, initargs: tuple,
+              aovs: tuple[str, ...] = ()) -> dict[str, Outcome | BaseException]:
     """Render ``names`` in ``jobs`` spawned workers; a scene lost to a crash maps to the exception."""
     import multiprocessing as mp
     import os
@@ -108,7 +112,7 @@ def _run_pool(names: list[str], jobs: int, initargs: tuple) -> dict[str, Outcome
     pool = ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn"),
                                initializer=_init_worker, initargs=initargs + (True, lp_threads))
     try:
-        futures = {name: pool.submit(_render_scene, name) for name in names}
+        futures = {name: pool.submit(_render_scene, name, aovs) for name in names}
         for name, fut in futures.items():
             try:
                 out[name] = fut.result()
@@ -123,19 +127,19 @@ def _run_pool(names: list[str], jobs: int, initargs: tuple) -> dict[str, Outcome
 
 
 def render_batch(names: list[str], out_dir: str, jobs: int, stats: bool, strict: bool,
-                 use_cache: bool) -> list[Outcome]:
-    """Render every scene into ``out_dir``; outcomes in the order given."""
+                 use_cache: bool, aovs: tuple[str, ...] = ()) -> list[Outcome]:
+    """Render every scene into ``out_dir`` (with ``aovs``' files beside each image); outcomes in the order given."""
     initargs = (out_dir, stats, strict, use_cache)
     jobs = max(1, min(jobs, len(names)))
     if jobs == 1:
         _init_worker(*initargs, False)
         try:
-            return [_render_scene(n) for n in names]
+            return [_render_scene(n, aovs) for n in names]
         finally:
             _release_worker()
-    got = _run_pool(names, jobs, initargs)
+    got = _run_pool(names, jobs, initargs, aovs)
     for name in [n for n in names if isinstance(got[n], BaseException)]:
-        retry = _run_pool([name], 1, initargs)[name]     # alone in a fresh process
+        retry = _run_pool([name], 1, initargs, aovs)[name]     # alone in a fresh process
         got[name] = _crashed(name, retry) if isinstance(retry, BaseException) else retry
     return [got[n] for n in names]  # type: ignore[misc]
 
@@ -144,8 +148,11 @@ def _sweep_temp_files(out_dir: Path, scenes: list[Path]) -> None:
     """Remove temp files a killed worker left behind (``.<stem>.png.*.tmp``, see writers.atomic,
     and the frames' in ``<stem>/``)."""
     from ..sequence.folder import sweep_temp_files
+    from ..writers.aov import AOV_NAMES, aov_paths
     for s in scenes:
-        for tmp in out_dir.glob(f".{s.stem}.png.*.tmp"):
+        aov_temps = [t for f in aov_paths(out_dir / f"{s.stem}.png", AOV_NAMES)
+                     for t in out_dir.glob(f".{f.name}.*.tmp")]
+        for tmp in [*out_dir.glob(f".{s.stem}.png.*.tmp"), *aov_temps]:
             try:
                 tmp.unlink()
             except OSError:
@@ -154,7 +161,9 @@ def _sweep_temp_files(out_dir: Path, scenes: list[Path]) -> None:
 
 
 def run_batch(scenes: list[Path], out_dir: Path, jobs: int, stats: bool, strict: bool, use_cache: bool,
-              quiet: bool = False) -> int:
+              quiet: bool = False, aovs: tuple[str, ...] = (), render=None, workers: int | None = None) -> int:
+    """``render``: another renderer of the scenes (``--scheduler``: ``cluster.run``), called as
+    ``render(names, out_dir)`` for the outcomes; ``workers``: its worker count, for the summary."""
     stems: dict[str, Path] = {}
     for s in scenes:
         if s.stem in stems:
@@ -165,7 +174,8 @@ def run_batch(scenes: list[Path], out_dir: Path, jobs: int, stats: bool, strict:
     out_dir.mkdir(parents=True, exist_ok=True)
     names = [str(s) for s in scenes]
     t0 = time.perf_counter()
-    results = render_batch(names, str(out_dir), jobs, stats, strict, use_cache)
+    results = (render_batch(names, str(out_dir), jobs, stats, strict, use_cache, aovs) if render is None
+               else render(names, str(out_dir)))
     seconds = time.perf_counter() - t0
     failed = 0
     worst = 0
@@ -179,7 +189,7 @@ def run_batch(scenes: list[Path], out_dir: Path, jobs: int, stats: bool, strict:
     _sweep_temp_files(out_dir, scenes)
     if created and failed == len(results) and not any(out_dir.iterdir()):
         out_dir.rmdir()                  # nothing rendered: leave nothing behind
-    workers = max(1, min(jobs, len(names)))
+    workers = max(1, min(jobs, len(names))) if workers is None else workers
     if not quiet or failed:
         typer.echo(f"rendered {len(results) - failed} of {len(results)} scenes into {out_dir}"
                    + (f"; {failed} failed" if failed else "")

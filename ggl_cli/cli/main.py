@@ -47,6 +47,16 @@ def render(
     strict: bool = typer.Option(False, "--strict", help="treat asset warnings as errors"),
     no_cache: bool = typer.Option(False, "--no-cache", help="bypass the on-disk mesh cache"),
     debug: bool = typer.Option(False, "--debug", help="show tracebacks for errors"),
+    aov: str | None = typer.Option(None, "--aov", metavar="LIST", help="extra outputs beside each image: "
+                                   "depth, normal, id (comma-separated): OUT.depth.png, OUT.normal.png, "
+                                   "OUT.id.png + OUT.id.json"),
+    shot: str | None = typer.Option(None, "--shot", help="a scene with shots: only this shot (its name, "
+                                    "or its number from 1); with -o x.png its frame --frame (default 0)"),
+    scheduler: str | None = typer.Option(None, "--scheduler", metavar="ADDRESS",
+                                         help="render on a Dask cluster: tcp://HOST:PORT of a running "
+                                         "scheduler, or local:N to start N local workers ('ggl[cluster]')"),
+    shared: list[Path] = typer.Option([], "--shared", metavar="DIR", help="--scheduler: a folder every "
+                                      "worker sees at the same path; files in it are read in place, not sent"),
 ) -> None:
     """Render SCENE.yaml to a PNG, an animated scene to frames or a video (or several scenes into --out-dir)."""
     from .render_cmd import run_render
@@ -54,7 +64,8 @@ def render(
         set_debug(True)
     try:
         code = run_render(scenes, output, out_dir, jobs, stats, strict, not no_cache,
-                          frame=frame, frames=frames, resume=resume, quiet=quiet)
+                          frame=frame, frames=frames, resume=resume, quiet=quiet,
+                          aov=aov, shot=shot, scheduler=scheduler, shared=tuple(shared))
     except GglError as exc:
         raise fail(exc) from None
     except typer.Exit:

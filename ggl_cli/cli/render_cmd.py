@@ -30,9 +30,15 @@ def _disk_stats_line(renderer) -> str | None:
 
 def run_render(scenes: list[Path], output: str | Path | None, out_dir: Path | None, jobs: int, stats: bool,
                strict: bool, use_cache: bool, frame: int | None = None, frames: str | None = None,
-               resume: bool = False, quiet: bool = False) -> int:
+               resume: bool = False, quiet: bool = False, aov: str | None = None, shot: str | None = None,
+               scheduler: str | None = None, shared: tuple[Path, ...] = ()) -> int:
     from ..sequence.plan import check_suffix, is_still_output, plan_output
+    from ..writers.aov import aov_option
     from ..writers.image import check_output_path
+    aovs = aov_option(aov, None if output is None else str(output))     # before the scene is read
+    if scheduler is not None or shared:      # --scheduler: the same outputs, rendered on a Dask cluster
+        from ..cluster.run import check_options
+        check_options(scheduler, shared, jobs)
     if len(scenes) > 1 and out_dir is None:
         raise OptionError("several scenes need --out-dir DIR")
     if out_dir is not None and output is not None:
@@ -41,10 +47,15 @@ def run_render(scenes: list[Path], output: str | Path | None, out_dir: Path | No
         if frame is not None or frames is not None or resume:
             raise OptionError("--frame, --frames and --resume apply to one scene with -o; a batch "
                               "(--out-dir) renders each animated scene whole, into DIR/<scene-stem>/")
+        if shot is not None:
+            raise OptionError("--shot applies to one scene with -o, not to a batch (--out-dir)")
         if out_dir.exists() and not out_dir.is_dir():
             raise OptionError(f"{out_dir}: --out-dir is not a directory")
+        if scheduler is not None:
+            from ..cluster.run import batch_on_cluster
+            return batch_on_cluster(scenes, out_dir, scheduler, shared, stats, strict, use_cache, quiet, aovs)
         from .batch import run_batch
-        return run_batch(scenes, out_dir, jobs, stats, strict, use_cache, quiet=quiet)
+        return run_batch(scenes, out_dir, jobs, stats, strict, use_cache, quiet=quiet, aovs=aovs)
     scene = scenes[0]
     text = None if output is None else str(output)
     if text is not None and is_still_output(text):
@@ -53,15 +64,22 @@ def run_render(scenes: list[Path], output: str | Path | None, out_dir: Path | No
         check_suffix(text)
     from ..pipeline import Renderer, load_scene
     parsed = load_scene(scene)       # validate before creating a GL context
+    if shot is not None:             # its frames, numbered globally (composition/shots.py)
+        from ..composition.shots import shot_option
+        frame, frames = shot_option(parsed.scene, shot, frame, frames, text is not None and is_still_output(text))
     plan = plan_output(parsed.scene, parsed.path, text, frame=frame, frames=frames, resume=resume)
+    if scheduler is not None:
+        from ..cluster.run import render_on_cluster
+        return render_on_cluster(parsed, plan, scheduler, shared, stats, strict, use_cache, quiet, aovs)
     if plan.is_sequence:
-        return _run_sequence(parsed, plan, jobs, stats, strict, use_cache, quiet)
+        from .render_sequence import run_sequence_cmd
+        return run_sequence_cmd(parsed, plan, jobs, stats, strict, use_cache, quiet, aovs)
     target = plan.target
     if plan.create_folder:
         target.parent.mkdir()
     check_output_path(target)
     with Renderer(strict=strict, use_cache=use_cache) as renderer:
-        result = render_to(renderer, parsed, target, frame=plan.frames[0])
+        result = render_to(renderer, parsed, target, frame=plan.frames[0], aovs=aovs)
         print_warnings(result.warnings)
         if stats:
             print_stats(result)
@@ -69,26 +87,7 @@ def run_render(scenes: list[Path], output: str | Path | None, out_dir: Path | No
             if line:
                 echo(line)
     if not quiet:
-        echo(f"wrote {target}")
-    return 0
-
-
-def _run_sequence(parsed, plan, jobs: int, stats: bool, strict: bool, use_cache: bool, quiet: bool) -> int:
-    from ..sequence.run import Options, run_sequence
-    outcome = run_sequence(parsed, plan, Options(jobs=jobs, strict=strict, use_cache=use_cache, quiet=quiet))
-    if stats:
-        if outcome.first is not None:
-            echo("first frame rendered:")
-            print_stats(outcome.first)
-        n = max(outcome.written, 1)
-        line = (f"sequence   {outcome.written} frames in {outcome.seconds:.2f} s "
-                f"({outcome.written / max(outcome.seconds, 1e-9):.1f} fps)")
-        if outcome.render_seconds:
-            line += (f"; render {outcome.render_seconds:.2f} s ({outcome.render_seconds / n * 1000:.0f} ms a frame), "
-                     f"encode+write {outcome.encode_seconds:.2f} s in writer threads (overlapped)")
-        echo(line)
-    if not quiet:
-        echo(outcome.summary)
+        echo(f"wrote {target}" + (f" and its {', '.join(aovs)} outputs" if aovs else ""))
     return 0
 
 

@@ -58,29 +58,33 @@ def print_stats(result) -> None:
         echo(ln)
 
 
-def render_to(renderer, scene, target: Path, frame: int = 0):
+def render_to(renderer, scene, target: Path, frame: int = 0, aovs: tuple[str, ...] = ()):
     """Render frame ``frame`` of ``scene`` (a path or a parsed scene) and write it to ``target``
     with its metadata. A PNG still of an animated scene is written as the frames of a sequence
     are (its frame number recorded, the frames' zlib level), so ``--frame K -o x.png`` has the
-    bytes of the sequence's frame K."""
+    bytes of the sequence's frame K. ``aovs``: the extra outputs written beside ``target``
+    (``writers/aov.py``), every file encoded before any is written."""
     from ..pipeline import output_metadata
-    from ..writers.image import write_image
-    result = renderer.render(scene, frame=frame)
+    from ..writers.aov import check_aov_paths, result_aov_files, write_with_aovs
+    from ..writers.image import check_output_path, encode_image
+    check_aov_paths(target, aovs)
+    result = renderer.render(scene, frame=frame, aovs=aovs)
     meta = output_metadata(renderer, result.scene.path)
-    if result.scene.scene.animation is not None and target.suffix.lower() == ".png":
+    from ..sequence.plan import clip_of
+    if clip_of(result.scene.scene) is not None and target.suffix.lower() == ".png":
         from ..sequence.folder import encode_frame
-        from ..writers.atomic import write_bytes_atomic
-        from ..writers.image import check_output_path
         check_output_path(target)
-        write_bytes_atomic(target, encode_frame(result.pixels, meta, frame))
+        data = encode_frame(result.pixels, meta, frame)
     else:
-        write_image(target, result.pixels, meta)
+        check_output_path(target)
+        data = encode_image(result.pixels, target.suffix, meta)
+    write_with_aovs(target, data, result_aov_files(result))
     return result
 
 
-def render_one_to(renderer, scene: Path, target: Path, stats: bool) -> list:
+def render_one_to(renderer, scene: Path, target: Path, stats: bool, aovs: tuple[str, ...] = ()) -> list:
     """A batch worker's render: write, print stats if asked, return the warnings."""
-    result = render_to(renderer, scene, target)
+    result = render_to(renderer, scene, target, aovs=aovs)
     if stats:
         print_stats(result)
     return result.warnings

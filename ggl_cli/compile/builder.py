@@ -68,6 +68,9 @@ class FrameBuilder:
     transparent: list[DrawItem] = field(default_factory=list)     # blended items sorted with the
                                                                   # transparent rows (particles)
     culled: list[CulledObject] = field(default_factory=list)      # what producers culled themselves
+    passes_after: list[Pass] = field(default_factory=list)        # passes run after the output pass (insets)
+    prefix: str = ""                                              # names of this view's own targets and
+                                                                  # passes start with it (offscreen views)
 
     def add_kind(self, kinds: tuple[DrawKind, ...]) -> int:
         """Register the draw kinds of one kind of row; returns its id for :meth:`add_rows`."""

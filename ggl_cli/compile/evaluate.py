@@ -152,7 +152,10 @@ def tracks_of(parsed: ParsedScene) -> tuple[tr.Compiled, ...]:
 
 
 def frame_count(scene: m.Scene) -> int:
-    """Frames in the scene's clip (1 for a still)."""
+    """Frames in the scene's clip (1 for a still; the shots' sum for a scene with shots)."""
+    if scene.shots:
+        from ..composition.shot_clip import total_frames
+        return total_frames(scene)
     return scene.animation.frame_count if scene.animation else 1
 
 

@@ -9,7 +9,9 @@
 5. batch     visible rows into sorted instanced draw items       (``batching.batch``)
 6. shadows   a depth pass per shadowed light (its casters culled  (``shadows.produce``)
              against the light's frustum); maps bound to receivers
-7. build     targets and passes: main colour pass, output pass   (``output.build``)
+7. views     offscreen targets and insets: stages 3 to 6 again   (``views.produce``)
+             with their cameras, passes before / after the main one
+8. build     targets and passes: main colour pass, output pass   (``output.build``)
 
 A new feature is a producer module with a ``produce(builder)`` function listed in
 :data:`PRODUCERS`. Time enters only through ``frame`` (and the scene's fps), never a clock.
@@ -18,29 +20,46 @@ A new feature is a producer module with a ``produce(builder)`` function listed i
 from __future__ import annotations
 
 from ..assets.library import AssetLibrary
-from ..renderlist import RenderList
+from ..renderlist import DrawItem, RenderList
 from ..schema.validate import ParsedScene
 from . import batching, ground, objects, output, particles, shadows, skybox
 from .builder import FrameBuilder
 from .camera import camera_data
-from .evaluate import evaluate, frame_time
+from .evaluate import Instant, evaluate, frame_time
 from .materials import Materials
 
 #: Features that add rows or passes, in order (rows keep this order when batched).
 PRODUCERS = (objects.produce, ground.produce, skybox.produce, particles.produce)
 
 
-def compile_frame(parsed: ParsedScene, library: AssetLibrary, frame: int = 0) -> RenderList:
+def compile_frame(parsed: ParsedScene, library: AssetLibrary, frame: int = 0,
+                  aovs: tuple[str, ...] = ()) -> RenderList:
+    """Frame ``frame`` of the scene; ``aovs`` (``writers.aov.AOV_NAMES``) adds their passes (``aov.py``)."""
     inst = evaluate(parsed, frame_time(parsed.scene, frame), frame)
     if inst.camera.frame is not None:
         from ..motion.framing import frame_instant
         inst = frame_instant(inst, parsed, library)
+    b, items, culled = compile_view(parsed, library, inst)
+    if parsed.scene.targets or parsed.scene.insets:
+        from . import views
+        views.produce(b, items, compile_view)
+    rl = output.build(b, items, culled)
+    if aovs:
+        from . import aov
+        rl = aov.add(rl, b, items, aovs)
+    return rl
+
+
+def compile_view(parsed: ParsedScene, library: AssetLibrary, inst: Instant,
+                 prefix: str = "") -> tuple[FrameBuilder, list[DrawItem], tuple]:
+    """Stages 3 to 6 for one view of the scene at ``inst`` (its camera and output size): the
+    main view, or an offscreen target's or inset's (``views.py``; ``prefix`` names its passes)."""
     b = FrameBuilder(parsed=parsed, library=library, instant=inst,
                      camera=camera_data(inst.camera, inst.output.width, inst.output.height),
-                     materials=Materials(parsed, library, inst.materials))
+                     materials=Materials(parsed, library, inst.materials), prefix=prefix)
     for produce in PRODUCERS:
         produce(b)
     shown, culled = batching.cull(b)
     items = batching.batch(b, shown)
     items = shadows.produce(b, items)
-    return output.build(b, items, culled)
+    return b, items, culled

@@ -23,11 +23,16 @@ from typing import Literal
 import numpy as np
 
 from ..assets.library import AssetLibrary
-from ..renderlist import MAX_LIGHTS, MaterialParams, ProgramKey, TextureBinding, TextureRef, UniformValue
+from ..renderlist import MAX_LIGHTS, MaterialParams, ProgramKey, TargetRef, TextureBinding, TextureRef, UniformValue
 from ..schema import models as m
 from ..schema.validate import ParsedScene
 
 DEFAULT_MATERIAL = m.Material()
+
+
+def target_name(name: str) -> str:
+    """The render target holding offscreen view ``name`` (``targets:``), as materials sample it."""
+    return f"target:{name}"
 #: Texture units of a surface draw: the diffuse texture, the MTL map_d alpha texture.
 TEXTURE_SLOT, ALPHA_MAP_SLOT = 0, 1
 #: ``u_alpha_weights`` by ``MaterialParams.alpha_channel``: alpha = dot(texel, weights).
@@ -123,7 +128,7 @@ def _with_alpha(params: MaterialParams, library: AssetLibrary, opacity: float, c
                 alpha_path: str | None) -> MaterialParams:
     """``params`` with its alpha fields: opacity, cutoff, the map_d texture and the blend mode."""
     below = opacity < 1.0
-    if params.texture is not None and _lowest(library, params.texture.key, "a") < 255.0:
+    if isinstance(params.texture, TextureRef) and _lowest(library, params.texture.key, "a") < 255.0:
         below = True
     alpha_tex: TextureRef | None = None
     channel: AlphaChannel = "a"
@@ -133,7 +138,8 @@ def _with_alpha(params: MaterialParams, library: AssetLibrary, opacity: float, c
         # luma of a white texel is 255 * (sum of the weights), a hair under 255: below 254.5 is below 1
         if _lowest(library, key, channel) < (255.0 if channel == "a" else 254.5):
             below = True
-            alpha_tex = TextureRef(key=key, srgb=False, clamp=params.texture.clamp if params.texture else False)
+            clamp = params.texture.clamp if isinstance(params.texture, TextureRef) else False
+            alpha_tex = TextureRef(key=key, srgb=False, clamp=clamp)
     blend: Blend = "opaque" if not below else ("cutoff" if cutoff is not None else "transparent")
     return replace(params, opacity=float(opacity), alpha_cutoff=cutoff, alpha_texture=alpha_tex,
                    alpha_channel=channel, blend=blend)
@@ -141,8 +147,10 @@ def _with_alpha(params: MaterialParams, library: AssetLibrary, opacity: float, c
 
 def _params_from_scene(mat: m.Material, parsed: ParsedScene, library: AssetLibrary,
                        uv_scale: tuple[float, float] = (1.0, 1.0)) -> MaterialParams:
-    tex = None
-    if mat.texture is not None:
+    tex: TextureRef | TargetRef | None = None
+    if mat.texture is not None and mat.texture.startswith(m.TARGET_PREFIX):     # an offscreen view, opaque
+        tex = TargetRef(target_name(mat.texture[len(m.TARGET_PREFIX):]))
+    elif mat.texture is not None:
         tex = TextureRef(key=library.image_key(parsed.resolve(mat.texture)))
     params = MaterialParams(ambient=mat.ambient_color, diffuse=mat.diffuse, specular=mat.specular,
                             shininess=float(mat.shininess), emissive=mat.emissive, texture=tex, uv_scale=uv_scale)

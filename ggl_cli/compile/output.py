@@ -21,6 +21,7 @@ from ..renderlist import (
 from . import batching, fog
 from .builder import FrameBuilder
 from .lights import light_set
+from .overlay import layers as overlay_layers
 
 MAIN = "main"
 OUTPUT = "output"
@@ -35,26 +36,37 @@ def encode_program(samples: int, color_space: str) -> ProgramKey:
     return ProgramKey("encode", tuple(defines))
 
 
+def scene_pass(b: FrameBuilder, items: list[DrawItem], name: str, target: str) -> Pass:
+    """The colour pass of a view: opaque items, the producers' items (the sky), then the
+    transparent ones (particles sorted in), with the view's camera, lights, fog and shadows.
+    It reads the shadow maps and every target its items sample (offscreen views)."""
+    inst = b.instant
+    opaque, transparent = batching.split(items)    # the producers' items (the sky) go between
+    if b.transparent:                              # particles: sorted with the transparent rows
+        transparent = sorted(transparent + b.transparent, key=lambda it: it.sort_key)
+    all_items = (*opaque, *b.items, *transparent)
+    sampled = {t.source.target for it in all_items for t in it.textures if isinstance(t.source, TargetRef)}
+    reads = (*b.main_reads, *sorted(sampled - set(b.main_reads)))
+    return Pass(name=name, target=target, items=all_items,
+                data=PassData(camera=b.camera, lights=light_set(inst.lights), time=inst.time,
+                              fog=fog.fog_params(inst.fog), shadows=tuple(b.shadows)),
+                reads=reads, clear_color=fog.background(inst), clear_depth=1.0)
+
+
 def build(b: FrameBuilder, items: list[DrawItem], culled: tuple) -> RenderList:
     inst = b.instant
     out = inst.output
     targets = [Target(MAIN, TargetDesc(out.width, out.height, color="rgba32f", depth="depth24", samples=out.samples)),
                Target(OUTPUT, TargetDesc(out.width, out.height, color="rgba8", depth=None))]
-    opaque, transparent = batching.split(items)    # the producers' items (the sky) go between
-    if b.transparent:                              # particles: sorted with the transparent rows
-        transparent = sorted(transparent + b.transparent, key=lambda it: it.sort_key)
-    all_items = (*opaque, *b.items, *transparent)
-    main = Pass(name="main", target=MAIN, items=all_items,
-                data=PassData(camera=b.camera, lights=light_set(inst.lights), time=inst.time,
-                              fog=fog.fog_params(inst.fog), shadows=tuple(b.shadows)),
-                reads=tuple(b.main_reads),
-                clear_color=fog.background(inst), clear_depth=1.0)
+    main = scene_pass(b, items, "main", MAIN)
     encode = Pass(name="output", target=OUTPUT, reads=(MAIN,),
                   items=(fullscreen_item("output", encode_program(out.samples, out.color_space),
                                          textures=(TextureBinding(0, "u_source", TargetRef(MAIN)),)),))
-    meshes = {it.mesh.key for it in all_items if it.mesh is not None} | b.meshes
-    textures = {k for it in all_items for t in it.textures for k in image_keys(t.source)}
+    drawn = [it for p in (*b.passes_before, main, *b.passes_after) for it in p.items]
+    meshes = {it.mesh.key for it in drawn if it.mesh is not None} | b.meshes
+    textures = {k for it in drawn for t in it.textures for k in image_keys(t.source)}
     return RenderList(width=out.width, height=out.height, samples=out.samples, color_space=out.color_space,
-                      passes=(*b.passes_before, main, encode), targets=(*b.targets, *targets), output=OUTPUT,
-                      culled=(*culled, *b.culled), time=inst.time, frame=inst.frame,
-                      meshes=tuple(sorted(meshes)), textures=tuple(sorted(textures)))
+                      passes=(*b.passes_before, main, encode, *b.passes_after), targets=(*b.targets, *targets),
+                      output=OUTPUT, culled=(*culled, *b.culled), time=inst.time, frame=inst.frame,
+                      meshes=tuple(sorted(meshes)), textures=tuple(sorted(textures)),
+                      overlay=overlay_layers(b))

@@ -252,7 +252,7 @@ def produce(b: FrameBuilder, items: list[DrawItem]) -> list[DrawItem]:
     for j, (li, lt) in enumerate(lights):
         res, bias, softness = _settings(lt)
         margin = _margin(softness)
-        name = f"shadow{j}"
+        name = f"{b.prefix}shadow{j}"
         offset = (bias * (1.0 + softness), 4.0 * bias)
         if lt.type == "point":
             res = min(res or DEFAULT_POINT_RESOLUTION, MAX_POINT_RESOLUTION)

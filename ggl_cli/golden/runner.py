@@ -132,8 +132,9 @@ def golden_frames(parsed: ParsedScene, frames: Sequence[int] | None = None) -> l
         chosen = list(frames)
     elif settings is not None and settings.frames:
         chosen = list(settings.frames)
-    anim = scene.animation
-    count = anim.frame_count if anim is not None else 1
+    from ..sequence.plan import clip_of
+    clip = clip_of(scene)                    # a scene with shots: their sum
+    count = clip.frames if clip is not None else 1
     problems = []
     for i, k in enumerate(chosen or []):
         if isinstance(k, bool) or not isinstance(k, int) or not 0 <= k < count:
@@ -144,7 +145,7 @@ def golden_frames(parsed: ParsedScene, frames: Sequence[int] | None = None) -> l
                                        f"test.frames[{i}]" if not given else f"frames[{i}]", what))
     if problems:
         raise SceneError(problems)
-    if anim is None:
+    if clip is None:
         return None
     return list(dict.fromkeys(chosen or [0]))
 

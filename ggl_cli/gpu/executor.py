@@ -70,6 +70,7 @@ class Frame:
     pixels: np.ndarray
     stats: FrameStats
     frame: int = 0
+    aovs: dict[str, np.ndarray] = field(default_factory=dict)   # RenderList.aovs read back (_read_aovs)
 
 
 class Executor:
@@ -115,6 +116,32 @@ class Executor:
         if keep_mb > 0:
             return self.lru.enforce(budget_bytes(keep_mb))
         return self.resources.trim() + self.targets.trim()
+
+    def release_unused(self, keep_meshes, keep_textures) -> dict[str, int]:
+        """Free now the meshes outside ``keep_meshes`` (mesh keys) and the textures reading an
+        image outside ``keep_textures`` (image keys), idle or held by the last frame (its
+        references are dropped); programs and targets stay. For a caller that knows what comes
+        next (shots: what no later shot uses). Returns how many meshes and textures were freed."""
+        if self._released:
+            return {"meshes": 0, "textures": 0}
+        from ..renderlist import image_keys
+        self.make_current()
+
+        def mesh_dropped(key) -> bool:
+            return key not in keep_meshes
+
+        def texture_dropped(ref) -> bool:
+            return not all(k in keep_textures for k in image_keys(ref))
+        drop = {"meshes": mesh_dropped, "textures": texture_dropped}
+        held = []
+        for kind, key in self._held:
+            if kind in drop and drop[kind](key):
+                getattr(self.resources, kind).release(key)
+            else:
+                held.append((kind, key))
+        self._held = held
+        caches = self.resources.caches()
+        return {kind: caches[kind].trim_where(dropped) for kind, dropped in drop.items()}
 
     @property
     def budget(self) -> int:
@@ -198,6 +225,7 @@ class Executor:
             for p in rl.passes:
                 self._run_pass(p, targets, held, stats)
             pixels = self._read(targets[rl.output])
+            aovs = self._read_aovs(rl, targets)
         except Exception:
             self._release_held(held)
             raise
@@ -217,7 +245,7 @@ class Executor:
             stats.evictions[k] = m["evictions"] - evicted_before[k]
             stats.idle[k], stats.bytes[k], stats.idle_bytes[k] = m["idle"], m["bytes"], m["idle_bytes"]
         stats.budget = self.lru.budget
-        return Frame(pixels=pixels, stats=stats, frame=rl.frame)
+        return Frame(pixels=pixels, stats=stats, frame=rl.frame, aovs=aovs)
 
     def _upload_pass_data(self, p: Pass) -> None:
         if p.data is None:
@@ -240,11 +268,13 @@ class Executor:
                 fbo.color_mask = (True,) * 4
             rgb = p.clear_color or (0.0, 0.0, 0.0)
             r, g, b, a = (*rgb, 1.0) if len(rgb) == 3 else rgb
-            fbo.clear(r, g, b, a, depth=1.0 if p.clear_depth is None else p.clear_depth)
+            fbo.clear(r, g, b, a, depth=1.0 if p.clear_depth is None else p.clear_depth, viewport=p.clear_rect)
         self._upload_pass_data(p)
         for item in p.items:
             self._draw_item(item, targets, held, stats)
         target.finish_face(p.face)
+        if target.desc.mipmaps and target.color is not None:
+            target.color.build_mipmaps()               # trilinear filtering where it is sampled minified
 
     def _check_names(self, item: DrawItem) -> None:
         key = item.program
@@ -348,6 +378,21 @@ class Executor:
         stats.draws += 1
         stats.instances += len(rows)
         stats.triangles += item.vertex_count // 3 * len(rows)
+
+    def _read_aovs(self, rl: RenderList, targets: dict[str, GpuTarget]) -> dict[str, np.ndarray]:
+        """The AOV targets (``RenderList.aovs``, single-sample 2D rgba32f) as float32, row 0 at
+        the top: ``depth`` (height, width) from the red channel, the others (height, width, 3)."""
+        out = {}
+        for name, target_name in rl.aovs:
+            target = targets[target_name]
+            d = target.desc
+            if d.color != "rgba32f" or d.samples > 1 or d.kind != "2d" or target.fbo is None:
+                raise RenderFailure(f"AOV target {target_name!r} must be a single-sample 2D rgba32f target, got {d}")
+            n = 1 if name == "depth" else 3
+            data = target.fbo.read(components=n, dtype="f4", alignment=1)
+            img = np.frombuffer(data, np.float32).reshape(d.height, d.width, n)[::-1]
+            out[name] = np.ascontiguousarray(img[..., 0] if n == 1 else img)
+        return out
 
     def _read(self, target: GpuTarget) -> np.ndarray:
         d = target.desc

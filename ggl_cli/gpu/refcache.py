@@ -180,6 +180,14 @@ class RefCache(Generic[T]):
             self._free(k)
         return len(idle)
 
+    def trim_where(self, drop: Callable[[Hashable], bool]) -> int:
+        """Free the idle objects whose key ``drop`` accepts now; returns how many."""
+        idle = [k for k in self.idle_keys() if drop(k)]
+        for k in idle:
+            self.lru.remove(self, k)
+            self._free(k)
+        return len(idle)
+
     def clear(self) -> None:
         """Free everything, in use or idle."""
         for key in list(self._items):

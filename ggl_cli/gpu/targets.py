@@ -57,6 +57,8 @@ class GpuTarget:
                     face = ctx.texture(size, 4, dtype=_DTYPE[desc.color])
                 else:
                     color = ctx.texture(size, 4, samples=ms, dtype=_DTYPE[desc.color])
+                    if desc.mipmaps and not ms:        # an offscreen view sampled by materials:
+                        color.repeat_x = color.repeat_y = False   # edges clamped, like a screen
             if desc.depth is not None:
                 depth = (ctx.depth_texture(size, samples=ms) if desc.sampled_depth
                          else ctx.depth_renderbuffer(size, samples=ms))

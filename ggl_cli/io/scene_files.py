@@ -4,9 +4,8 @@ must exist), ``Renderer.render`` (``RenderResult.asset_files``, ``--stats``), th
 dependency tracking (through each mesh's ``dependencies``).
 
 :func:`declared_files` lists what the scene text names (meshes, material textures, skybox images, particle
-sprites) with
-where it is named; it reads a validated scene or the raw YAML data alike, so a scene that
-failed validation still has its files watched. :func:`scene_files` adds what the loaded
+sprites, overlay images and fonts) with where it is named; it reads a validated scene or the raw YAML data
+alike, so a scene that failed validation still has its files watched. :func:`scene_files` adds what the loaded
 assets read in turn: each OBJ's MTL files and their textures.
 """
 
@@ -26,7 +25,7 @@ Loc = tuple
 @dataclass(frozen=True)
 class SceneFile:
     path: Path          # resolved against the scene's folder (not made absolute)
-    kind: str           # "mesh" | "texture" | "skybox"
+    kind: str           # "mesh" | "texture" | "skybox" | "image" (an overlay sprite) | "font"
     loc: Loc            # where the scene names it, e.g. ("objects", 2, "mesh")
     written: str        # the value as the scene writes it
 
@@ -76,7 +75,7 @@ def declared_files(scene: Any, base_dir: Path) -> list[SceneFile]:
     if isinstance(mats, dict):
         for name, mat in mats.items():
             tex = _get(mat, "texture")
-            if isinstance(tex, str) and tex.strip():
+            if isinstance(tex, str) and tex.strip() and not tex.startswith("target:"):   # an offscreen view
                 out.append(SceneFile(resolve_relative(base_dir, tex), "texture", ("materials", name, "texture"), tex))
     out.extend(_skybox_files(_get(scene, "skybox"), base_dir))
     for obj, loc in _objects(_get(scene, "objects"), ("objects",)):
@@ -89,6 +88,13 @@ def declared_files(scene: Any, base_dir: Path) -> list[SceneFile]:
             tex = _get(system, "texture")
             if isinstance(tex, str) and tex.strip():
                 out.append(SceneFile(resolve_relative(base_dir, tex), "texture", ("particles", i, "texture"), tex))
+    layers = _get(scene, "overlay")
+    if isinstance(layers, (list, tuple)):          # overlay sprites and text fonts
+        for i, layer in enumerate(layers):
+            for key, kind in (("image", "image"), ("font", "font")):
+                value = _get(layer, key)
+                if isinstance(value, str) and value.strip():
+                    out.append(SceneFile(resolve_relative(base_dir, value), kind, ("overlay", i, key), value))
     return out
 
 
@@ -101,7 +107,7 @@ def scene_files(scene: Any, base_dir: Path, library=None, texture_keys=()) -> li
     for f in declared_files(scene, base_dir):
         files.add(Path(os.path.abspath(f.path)))
         if f.kind == "mesh" and library is not None:
-            data = library.loaded_mesh(library.mesh_key(str(f.path), base_dir))
+            data = library.loaded_mesh(library.mesh_key(f.written, base_dir))
             if data is not None:
                 files.update(Path(os.path.abspath(p)) for p in data.dependencies)
                 files.update(Path(os.path.abspath(mt.texture)) for mt in data.materials.values() if mt.texture)

@@ -13,7 +13,17 @@ import math
 from dataclasses import dataclass
 from typing import Annotated, Any, Literal
 
-from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, field_validator, model_validator
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Discriminator,
+    Field,
+    Tag,
+    field_validator,
+    model_validator,
+)
 
 SCENE_FORMAT_VERSION = 1
 MAX_LIGHTS = 32            # non-ambient lights per scene (ambient lights are summed)
@@ -550,6 +560,133 @@ class TestSettings(Strict):
         "frames of an animated scene compared with goldens (<name>.frame_0012.png); default [0]"))
 
 
+MAX_TARGET_DIMENSION = 8192      # an offscreen target's width and height
+MAX_TARGETS = 16                 # offscreen targets per scene
+MAX_INSETS = 16
+TARGET_PREFIX = "target:"        # a material texture "target:<name>" samples an offscreen target
+
+
+class RenderTarget(Strict):
+    """An offscreen image rendered from ``camera`` (a name in ``cameras``) before the passes
+    that sample it (``texture: "target:<name>"``); linear colour, mipmapped."""
+
+    camera: str
+    width: int = Field(256, ge=1, le=MAX_TARGET_DIMENSION)
+    height: int = Field(256, ge=1, le=MAX_TARGET_DIMENSION)
+    samples: Literal[1, 2, 4, 8, 16] | None = Field(None, description="MSAA samples; default output.samples")
+    background: Color | None = Field(None, description="default: output.background")
+
+
+class InsetBorder(Strict):
+    width: int = Field(2, ge=1, le=256, description="pixels, drawn around the outside of the rect")
+    color: Color = (1.0, 1.0, 1.0)
+
+
+class Inset(Strict):
+    """Picture-in-picture: ``camera``'s view drawn into ``rect`` (x, y, width, height in output
+    pixels from the top-left), at the rect's aspect ratio, after the main view."""
+
+    camera: str
+    rect: tuple[Annotated[int, Field(ge=0)], Annotated[int, Field(ge=0)],
+                Annotated[int, Field(ge=1)], Annotated[int, Field(ge=1)]]
+    background: Color | None = Field(None, description="default: output.background")
+    border: InsetBorder | None = None
+
+
+class Shot(Strict):
+    """One shot of a sequence: ``camera`` (a name in the shot's scene's ``cameras``, or an inline
+    camera mapping; default: that scene's ``camera``), ``duration`` seconds or ``frames``, and
+    optionally another ``scene`` file (rendered at this scene's output size and fps)."""
+
+    name: str | None = None
+    camera: Annotated[str | Camera, UnionHint("a camera name (a key of cameras) or a camera mapping")] | None = None
+    scene: str | None = None
+    duration: PosFloat | None = Field(None, description="seconds (or frames)")
+    frames: int | None = Field(None, ge=1, le=MAX_FRAMES)
+
+    @model_validator(mode="after")
+    def _length(self) -> Shot:
+        if (self.frames is None) == (self.duration is None):
+            raise ValueError("a shot needs its length: duration (seconds) or frames, one of them")
+        return self
+
+
+MAX_OVERLAY_LAYERS = 256
+MAX_TEXT_SIZE = 1024             # an overlay text's font size, pixels
+#: The placeholders an overlay text may use: ``{frame}``, ``{time}``, ``{shot}``.
+OVERLAY_PLACEHOLDERS = ("frame", "time", "shot")
+Pixel2 = tuple[int, int]
+
+
+class OverlayImage(Strict):
+    """A sprite: the image's pixels (as stored, with their alpha) with its top-left pixel at
+    ``position`` (output pixels from the top-left; partly or wholly outside is clipped).
+    ``scale`` 1 copies pixels exactly; other scales resample with Pillow's Lanczos filter."""
+
+    image: str
+    position: Pixel2 = Field((0, 0), description="the image's top-left pixel, from the output's top-left")
+    scale: float = Field(1.0, gt=0, le=1000, allow_inf_nan=False)
+    opacity: Unit = 1.0
+
+    @field_validator("image")
+    @classmethod
+    def _image(cls, v: str) -> str:
+        if not v.strip():
+            raise ValueError("image must not be empty")
+        return v
+
+
+class OverlayText(Strict):
+    """A line (or lines, split at "\\n") of text with the top-left of its box at ``position``;
+    ``size`` is the font's pixel height (its em size); placeholders ``{frame}``, ``{time}``
+    (seconds, 2 decimals) and ``{shot}`` are filled per frame, with Python format specs
+    (``{frame:04d}``, ``{time:.1f}``); ``{{`` and ``}}`` are literal braces."""
+
+    text: str
+    position: Pixel2 = Field((0, 0), description="the top-left of the text box, from the output's top-left")
+    size: int = Field(16, ge=1, le=MAX_TEXT_SIZE, description="font pixel height (em size)")
+    color: Color = (1.0, 1.0, 1.0)
+    opacity: Unit = 1.0
+    font: str | None = Field(None, description="a TrueType/OpenType file; default: the font bundled with Pillow")
+
+    @field_validator("text")
+    @classmethod
+    def _text(cls, v: str) -> str:
+        from ..composition.templates import template_problem
+        problem = template_problem(v)
+        if problem:
+            raise ValueError(problem)
+        return v
+
+    @field_validator("font")
+    @classmethod
+    def _font(cls, v: str | None) -> str | None:
+        if v is not None and not v.strip():
+            raise ValueError("font must not be empty")
+        return v
+
+
+def _overlay_kind(v: Any) -> str | None:
+    if isinstance(v, dict):
+        return "image" if "image" in v else "text"
+    return "image" if isinstance(v, OverlayImage) else "text" if isinstance(v, OverlayText) else None
+
+
+def _one_overlay_kind(v: Any) -> Any:
+    if isinstance(v, dict):
+        if "image" in v and "text" in v:
+            raise ValueError("an overlay layer has 'image' or 'text', not both (use two layers)")
+        if "image" not in v and "text" not in v:
+            raise ValueError("an overlay layer needs 'image' (a sprite file) or 'text'")
+    elif not isinstance(v, (OverlayImage, OverlayText)):
+        raise ValueError("an overlay layer is a mapping with 'image' (a sprite file) or 'text'")
+    return v
+
+
+OverlayLayer = Annotated[Annotated[OverlayImage, Tag("image")] | Annotated[OverlayText, Tag("text")],
+                         Discriminator(_overlay_kind), BeforeValidator(_one_overlay_kind), Tagged("overlay layer")]
+
+
 class Scene(Strict):
     ggl: Literal[1] = Field(description="scene format version")
     output: Output = Output()
@@ -563,14 +700,17 @@ class Scene(Strict):
     particles: list[Particles] | None = None
     animation: Animation | None = None
     test: TestSettings | None = None
-    # CONTRACT.md "Composition": part of the format, rejected as "not supported yet" until they render
-    cameras: Any = Field(None, description="not supported yet")
-    targets: Any = Field(None, description="not supported yet")
-    insets: Any = Field(None, description="not supported yet")
-    overlay: Any = Field(None, description="not supported yet")
-    shots: Any = Field(None, description="not supported yet")
+    # CONTRACT.md "Composition"
+    cameras: dict[str, Camera] = Field({}, description="named extra cameras (targets, insets, shots)")
+    targets: dict[str, RenderTarget] = Field({}, description=(
+        "offscreen images rendered from a named camera, sampled as texture: \"target:<name>\""))
+    insets: list[Inset] = Field([], description="picture-in-picture views drawn over the main view")
+    overlay: list[OverlayLayer] = Field([], max_length=MAX_OVERLAY_LAYERS, description=(
+        "2D layers drawn over everything (image sprites, text), in output pixels from the top-left"))
+    shots: list[Shot] | None = Field(None, min_length=1, description=(
+        "shots played one after another in one sequence; each its own camera, length and scene"))
 
     model_config = ConfigDict(extra="forbid", frozen=True, title="ggl scene")
 
 
-NOT_SUPPORTED_YET: tuple[str, ...] = ("cameras", "targets", "insets", "overlay", "shots")
+NOT_SUPPORTED_YET: tuple[str, ...] = ()

@@ -150,6 +150,10 @@ def _semantic_diagnostics(scene: m.Scene, marks: Marks, path: Path) -> list[Diag
 
     if cam.rig is not None and cam.rig.type == "follow":
         check_object(cam.rig.object, ("camera", "rig", "object"), "follow rig")
+    if scene.cameras or scene.targets or scene.insets or any(
+            (mt.texture or "").startswith(m.TARGET_PREFIX) for mt in scene.materials.values()):
+        from .views import problems as view_problems
+        view_problems(scene, add, check_object)
     if isinstance(cam.frame, list):
         for i, name in enumerate(cam.frame):
             check_object(name, ("camera", "frame", i), "frame")
@@ -159,8 +163,14 @@ def _semantic_diagnostics(scene: m.Scene, marks: Marks, path: Path) -> list[Diag
         from ..motion.tracks import problems as track_problems
         for loc, msg in track_problems(scene):
             add(loc, msg)
+    if scene.shots is not None:
+        from ..composition.shot_checks import problems as shot_problems
+        diags.extend(shot_problems(scene, marks, path, validate_scene))
     if scene.test is not None and scene.test.frames is not None:
         count = anim.frame_count if anim is not None else 1
+        if scene.shots:
+            from ..composition.shot_clip import total_frames
+            count = total_frames(scene)
         for i, k in enumerate(scene.test.frames):
             if k >= count:
                 add(("test", "frames", i), f"frame {k} is outside the clip (frames 0 to {count - 1})")

@@ -49,10 +49,10 @@ class FolderWriter:
         self._lock = threading.Lock()
         self.encode_seconds = 0.0            # summed over the threads
 
-    def _job(self, frame: int, pixels: np.ndarray) -> None:
+    def _job(self, frame: int, pixels: np.ndarray, aov: tuple | None = None) -> None:
         try:
             t0 = time.perf_counter()
-            write_frame(self.plan.frame_path(frame), pixels, self.metadata, frame)
+            write_frame(self.plan.frame_path(frame), pixels, self.metadata, frame, aov)
             with self._lock:
                 self.encode_seconds += time.perf_counter() - t0
             self.on_written(frame)
@@ -67,10 +67,12 @@ class FolderWriter:
         if self._error is not None:
             raise self._error
 
-    def put(self, frame: int, pixels: np.ndarray) -> None:
+    def put(self, frame: int, pixels: np.ndarray, aov: tuple | None = None) -> None:
+        """Queue a frame; ``aov``: its ``--aov`` arrays and id names (``writers.aov.aov_files``'
+        arguments), written beside it."""
         self._raise()
         self._slots.acquire()
-        fut = self._pool.submit(self._job, frame, pixels)
+        fut = self._pool.submit(self._job, frame, pixels, aov)
         self._futures.add(fut)
         fut.add_done_callback(self._futures.discard)
 

@@ -32,18 +32,19 @@ def is_complete(path: Path, width: int, height: int) -> bool:
         return False
 
 
-def complete_frames(plan: Plan, width: int, height: int, threads: int = 2) -> set[int]:
+def complete_frames(plan: Plan, width: int, height: int, threads: int = 2, aovs: tuple[str, ...] = ()) -> set[int]:
     """The frames of ``plan`` already complete in its folder (decoded in a few threads:
-    Pillow's decoder releases the GIL)."""
+    Pillow's decoder releases the GIL); with ``aovs``, only those whose AOV files are too."""
     candidates = [f for f in plan.frames if plan.frame_path(f).is_file()]
     if not candidates:
         return set()
     with ThreadPoolExecutor(max_workers=threads) as pool:
-        ok = list(pool.map(lambda f: is_complete(plan.frame_path(f), width, height), candidates))
+        ok = list(pool.map(lambda f: is_complete(plan.frame_path(f), width, height)
+                           and _aovs_complete(plan.frame_path(f), aovs, width, height), candidates))
     return {f for f, good in zip(candidates, ok) if good}
 
 
-def sweep_temp_files(folder: Path, names: Iterable[str] = (f"{FRAME_PREFIX}*.png",)) -> int:
+def sweep_temp_files(folder: Path, names: Iterable[str] = (f"{FRAME_PREFIX}*.png", f"{FRAME_PREFIX}*.id.json")) -> int:
     """Remove the temp files an interrupted or killed run left in ``folder`` for files named
     like ``names`` (globs). Returns how many were removed."""
     removed = 0
@@ -71,9 +72,23 @@ def encode_frame(pixels: np.ndarray, base_meta: Mapping[str, str], frame: int) -
     return encode_png(pixels, frame_metadata(base_meta, frame), level=FRAME_COMPRESS_LEVEL)
 
 
-def write_frame(path: Path, pixels: np.ndarray, base_meta: Mapping[str, str], frame: int) -> Path:
-    """Encode and write one frame atomically (safe to call from several threads)."""
+def write_frame(path: Path, pixels: np.ndarray, base_meta: Mapping[str, str], frame: int,
+                aov: tuple | None = None) -> Path:
+    """Encode and write one frame atomically (safe to call from several threads); ``aov``: its
+    ``--aov`` arrays and id names, encoded too and written (atomically each) before the frame."""
+    if aov is not None:
+        from ..writers.aov import aov_files, write_with_aovs
+        data = encode_frame(pixels, base_meta, frame)
+        write_with_aovs(path, data, aov_files(*aov))
+        return path
     return write_bytes_atomic(path, encode_frame(pixels, base_meta, frame))
+
+
+def _aovs_complete(path: Path, aovs: tuple[str, ...], width: int, height: int) -> bool:
+    if not aovs:
+        return True
+    from ..writers.aov import aov_files_complete
+    return aov_files_complete(path, aovs, width, height)
 
 
 __all__ = ["complete_frames", "encode_frame", "frame_metadata", "is_complete", "sweep_temp_files", "write_frame"]

@@ -50,8 +50,11 @@ class Clip:
 
 
 def clip_of(scene: m.Scene) -> Clip | None:
-    """The scene's clip, or None for a still scene."""
+    """The scene's clip, or None for a still scene (a scene with shots: their sum at its fps)."""
     anim = scene.animation
+    if scene.shots:
+        from ..composition.shot_clip import fps_of, total_frames
+        return Clip(frames=total_frames(scene), fps=fps_of(scene))
     if anim is None:
         return None
     return Clip(frames=anim.frame_count, fps=float(anim.fps))

@@ -45,8 +45,9 @@ def _fatal(exc: BaseException) -> tuple[int, list[Diagnostic]]:
 
 
 def _worker_main(scene_path: str, strict: bool, use_cache: bool, lp_threads: int, folder: Plan | None,
-                 tasks, results, parent_pid: int) -> None:
-    """A worker: render the frames taken from ``tasks``; report on ``results``."""
+                 tasks, results, parent_pid: int, aovs: tuple[str, ...] = ()) -> None:
+    """A worker: render the frames taken from ``tasks``; report on ``results``. ``aovs``
+    (folders only): the ``--aov`` files it writes beside each frame."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _sigterm_exit)
     if lp_threads > 0:
@@ -75,12 +76,13 @@ def _worker_main(scene_path: str, strict: bool, use_cache: bool, lp_threads: int
                 break
             if os.getppid() != parent_pid:           # orphaned: stop at once, not after the queue
                 return
-            result = renderer.render(parsed, frame=current)
+            result = (renderer.render(parsed, frame=current, aovs=aovs) if aovs
+                      else renderer.render(parsed, frame=current))
             if not warned:
                 results.put(("warnings", pid, [w.format() for w in result.warnings]))
                 warned = True
             if writer is not None:
-                writer.put(current, result.pixels)
+                writer.put(current, result.pixels, (result.aovs, dict(result.renderlist.aov_ids)) if aovs else None)
             else:
                 results.put(("pixels", pid, (current, result.pixels)))
         if writer is not None:
@@ -103,7 +105,7 @@ class FramePool:
     """N spawned frame workers for one scene file (see the module's docstring)."""
 
     def __init__(self, jobs: int, scene_path: str, strict: bool, use_cache: bool, folder: Plan | None = None,
-                 on_warnings: Callable[[list[str]], None] | None = None):
+                 on_warnings: Callable[[list[str]], None] | None = None, aovs: tuple[str, ...] = ()):
         import multiprocessing as mp
         ctx = mp.get_context("spawn")
         self.jobs = jobs
@@ -114,7 +116,8 @@ class FramePool:
         self._warned: set[str] = set()
         lp_threads = max(1, (os.cpu_count() or 1) // jobs)
         folder_plan = replace(folder, frames=()) if folder is not None else None
-        args = (str(scene_path), strict, use_cache, lp_threads, folder_plan, self.tasks, self.results, os.getpid())
+        args = (str(scene_path), strict, use_cache, lp_threads, folder_plan, self.tasks, self.results, os.getpid(),
+                tuple(aovs))
         self.procs = [ctx.Process(target=_worker_main, args=args, daemon=True, name=f"ggl-frames-{i}")
                       for i in range(jobs)]
         old = signal.signal(signal.SIGINT, signal.SIG_IGN)   # children start with SIGINT ignored

@@ -51,6 +51,11 @@ class Options:
     interrupt_as_error: bool = True
     #: False: asset warnings are only collected in :attr:`Outcome.warnings` (a batch prints them).
     print_warnings: bool = True
+    #: ``--aov``: extra outputs written beside each frame of a folder (``writers/aov.py``).
+    aovs: tuple[str, ...] = ()
+    #: Another frame pool (``--scheduler``: ``cluster.pool.ClusterFramePool``): called as
+    #: ``pool(folder_plan_or_None, on_warnings)``, used whatever ``jobs`` is.
+    pool: Callable | None = None
 
 
 @dataclass
@@ -62,6 +67,7 @@ class Outcome:
     render_seconds: float = 0.0          # one job: time in Renderer.render
     encode_seconds: float = 0.0          # summed over the writer threads
     first: object = None                 # one job: the first frame's RenderResult (for --stats)
+    shot_stats: object = None            # one job, a scene with shots: composition.shots.ShotStats
     warnings: list[str] = field(default_factory=list)
     summary: str = ""
 
@@ -109,7 +115,7 @@ def run_sequence(parsed, plan: Plan, opts: Options, renderer=None) -> Outcome:
             created = True
         sweep_temp_files(plan.target)
         if plan.resume:
-            done = complete_frames(plan, width, height)
+            done = complete_frames(plan, width, height, aovs=opts.aovs)
             todo = [f for f in todo if f not in done]
             outcome.skipped = len(plan.frames) - len(todo)
     else:
@@ -146,18 +152,28 @@ def run_sequence(parsed, plan: Plan, opts: Options, renderer=None) -> Outcome:
     t0 = time.perf_counter()
     progress.start()
     try:
-        if jobs == 1:
+        if jobs == 1 and opts.pool is None:
             if renderer is None:
                 from ..pipeline import Renderer
                 renderer = own_renderer = Renderer(strict=opts.strict, use_cache=opts.use_cache)
 
+            aov_data: dict[int, tuple] = {}       # --aov: a frame's arrays and id names, for its writer
+
             def render(frame: int) -> np.ndarray:
                 t = time.perf_counter()
-                result = renderer.render(parsed, frame=frame)
+                result = (renderer.render(parsed, frame=frame, aovs=opts.aovs) if opts.aovs
+                          else renderer.render(parsed, frame=frame))
                 outcome.render_seconds += time.perf_counter() - t
                 if outcome.first is None:
                     outcome.first = result
+                if getattr(result, "shot", None) is not None:      # --stats per shot
+                    if outcome.shot_stats is None:
+                        from ..composition.shots import ShotStats
+                        outcome.shot_stats = ShotStats()
+                    outcome.shot_stats.add(result, frame)  # type: ignore[attr-defined]
                 warn([w.format() for w in result.warnings])
+                if opts.aovs:
+                    aov_data[frame] = (result.aovs, dict(result.renderlist.aov_ids))
                 return result.pixels
 
             if plan.kind == "folder":
@@ -165,7 +181,7 @@ def run_sequence(parsed, plan: Plan, opts: Options, renderer=None) -> Outcome:
                 meta = output_metadata(renderer, parsed.path)
                 writer = folder_writer = FolderWriter(plan, meta, threads=2, on_written=progress.frame_done)
                 for f in todo:
-                    folder_writer.put(f, render(f))
+                    folder_writer.put(f, render(f), aov_data.pop(f, None))
                 folder_writer.close()
             else:
                 writer = ordered = _ordered_writer(plan, width, height, todo, render, None, progress)
@@ -173,9 +189,12 @@ def run_sequence(parsed, plan: Plan, opts: Options, renderer=None) -> Outcome:
                     ordered.put(f, px)
                 ordered.close()
         else:
-            from .pool import FramePool
-            pool = FramePool(jobs, str(parsed.path), opts.strict, opts.use_cache,
-                             folder=plan if plan.kind == "folder" else None, on_warnings=warn)
+            if opts.pool is not None:
+                pool = opts.pool(plan if plan.kind == "folder" else None, warn)
+            else:
+                from .pool import FramePool
+                pool = FramePool(jobs, str(parsed.path), opts.strict, opts.use_cache,
+                                 folder=plan if plan.kind == "folder" else None, on_warnings=warn, aovs=opts.aovs)
             if plan.kind == "folder":
                 pool.run_folder(todo, progress.frame_done)
             else:

@@ -283,9 +283,12 @@ class RenderWorker(threading.Thread):
             result = (self.renderer.render(path) if frame == 0
                       else self.renderer.render(path, frame=frame))
             parsed = getattr(result, "scene", None)
-            anim = getattr(getattr(parsed, "scene", None), "animation", None)
-            if anim is not None:
-                frames, fps = int(anim.frame_count), float(anim.fps)
+            from ..sequence.plan import clip_of
+            sc = getattr(parsed, "scene", None)
+            animated = getattr(sc, "animation", None) is not None or getattr(sc, "shots", None)
+            clip = clip_of(sc) if sc is not None and animated else None          # a scene with shots too
+            if clip is not None:
+                frames, fps = int(clip.frames), float(clip.fps)
             if frame >= (frames or 1):            # the clip got shorter, or is a still now
                 frame = (frames or 1) - 1
                 result = self.renderer.render(parsed if parsed is not None else path,

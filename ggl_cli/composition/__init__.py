@@ -1,0 +1,1 @@
+"""Composition (CONTRACT.md "Composition"): shots, insets and overlays drawn over the frame."""
