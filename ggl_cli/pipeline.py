@@ -55,17 +55,6 @@ def asset_files(parsed: ParsedScene, library: AssetLibrary, rl: RenderList | Non
     return scene_files(parsed.scene, parsed.base_dir, library, rl.textures if rl is not None else ())
 
 
-def check_output_limits(parsed: ParsedScene, info) -> None:
-    """The GL implementation's limits for the output (:func:`ggl_cli.gpu.context.output_limit_problems`)
-    as scene errors pointing at the ``output`` keys."""
-    from .gpu.context import output_limit_problems
-    out = parsed.scene.output
-    problems = output_limit_problems(out.width, out.height, out.samples, info)
-    if problems:
-        raise SceneError([Diagnostic(str(parsed.path), *parsed.marks.find(("output", key)), f"output.{key}", msg)
-                          for key, msg in problems])
-
-
 def load_scene(path: str | Path) -> ParsedScene:
     return parse_scene_file(path)
 
@@ -130,6 +119,7 @@ class Renderer:
         rl = compile_scene(parsed, self.library, frame=frame, aovs=aovs)
         for key in rl.textures:           # decode images before touching the GPU (errors first)
             self.library.image(key)
+        from .gpu.context import check_output_limits
         check_output_limits(parsed, self.executor.info)
         try:
             out = self.executor.execute(rl)

@@ -94,10 +94,10 @@ def test_a_crashing_worker_costs_only_its_scene(tmp_path, scenes):
         "if os.environ.get('GGL_TEST_CRASH_SCENE'):\n"
         "    import ggl_cli.cli.render_one as rc\n"
         "    _orig = rc.render_one_to\n"
-        "    def render_one_to(renderer, scene, target, stats):\n"
+        "    def render_one_to(renderer, scene, target, stats, *args):\n"
         "        if scene.name == os.environ['GGL_TEST_CRASH_SCENE']:\n"
         "            os.kill(os.getpid(), signal.SIGKILL)\n"
-        "        return _orig(renderer, scene, target, stats)\n"
+        "        return _orig(renderer, scene, target, stats, *args)\n"
         "    rc.render_one_to = render_one_to\n")
     env = dict(os.environ, GGL_TEST_CRASH_SCENE="s2.yaml",
                PYTHONPATH=os.pathsep.join([str(hook)] + [p for p in [os.environ.get("PYTHONPATH")] if p]))

@@ -47,9 +47,9 @@ if os.environ.get("GGL_TEST_SLOW_FRAME"):
     import time
     import ggl_cli.pipeline as _p
     _orig = _p.Renderer.render
-    def _slow(self, scene, frame=0):
+    def _slow(self, scene, frame=0, **kw):
         time.sleep(float(os.environ["GGL_TEST_SLOW_FRAME"]))
-        return _orig(self, scene, frame=frame)
+        return _orig(self, scene, frame=frame, **kw)
     _p.Renderer.render = _slow
 """
 

@@ -84,10 +84,7 @@ def _render_scene(scene: str, aovs: tuple[str, ...] = ()) -> Outcome:
         sequence = _render_sequence(renderer, scene, aovs)
         if sequence is not None:
             return sequence
-        if aovs:
-            warnings = render_one_to(renderer, Path(scene), target, _WORKER["stats"], aovs)
-        else:                                  # (the call tests stand in for, unchanged)
-            warnings = render_one_to(renderer, Path(scene), target, _WORKER["stats"])
+        warnings = render_one_to(renderer, Path(scene), target, _WORKER["stats"], aovs)
         return (scene, 0, str(target), [w.format() for w in warnings])
     except GglError as exc:
         return (scene, exc.exit_code, exc.format(), [])

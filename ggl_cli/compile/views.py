@@ -43,6 +43,7 @@ from .builder import FrameBuilder
 from .evaluate import Instant
 from .materials import target_name
 from .output import OUTPUT, encode_program, scene_pass
+from .overlay import encode_color
 
 TARGET_PREFIX = "target:"     # the resolved image of target T is "target:T"; its own passes "view:T...."
 
@@ -202,7 +203,8 @@ def produce(b: FrameBuilder, items: list[DrawItem], compile_view: CompileView) -
             x0, y0 = max(0, x - bw), max(0, gl_y - bw)
             x1, y1 = min(out.width, x + w + bw), min(out.height, gl_y + h + bw)
             b.passes_after.append(Pass(name=f"{prefix}.border", target=OUTPUT, items=(),
-                                       clear_color=encoded_color(inset.border.color, out.color_space),
+                                       clear_color=tuple(k / 255.0 for k in   # a clear stores k exactly
+                                                         encode_color(inset.border.color, out.color_space)),
                                        clear_rect=(x0, y0, x1 - x0, y1 - y0)))
         b.passes_after.append(Pass(
             name=f"{prefix}.composite", target=OUTPUT, reads=(encoded,), viewport=(x, gl_y, w, h),
@@ -210,14 +212,3 @@ def produce(b: FrameBuilder, items: list[DrawItem], compile_view: CompileView) -
                                    textures=(TextureBinding(0, "u_source", TargetRef(encoded)),),
                                    uniforms=(("u_origin", (x, gl_y)), ("u_tint", (1.0, 1.0, 1.0)))),)))
 
-
-def encoded_color(color, color_space: str) -> tuple[float, float, float]:
-    """A linear colour as the 8-bit output stores it (sRGB curve or plain), as k / 255 floats
-    (a clear of an 8-bit target stores exactly k)."""
-    def enc(c: float) -> float:
-        c = min(max(float(c), 0.0), 1.0)
-        if color_space == "srgb":
-            c = c * 12.92 if c <= 0.0031308 else 1.055 * c ** (1.0 / 2.4) - 0.055
-        return round(c * 255.0) / 255.0
-    r, g, b = (enc(c) for c in color)
-    return (r, g, b)

@@ -38,7 +38,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from ..errors import Diagnostic, OptionError, SceneError
+from ..errors import OptionError
 from ..schema import models as m
 from ..schema.validate import ParsedScene
 from .shot_clip import fps_of, label, lengths, locate, shot_length, starts, total_frames
@@ -186,17 +186,6 @@ def _compile(parsed: ParsedScene, library, frame: int):
     return compile_(parsed, library, frame=frame)
 
 
-def _check_output_limits(master: ParsedScene, info) -> None:
-    """The GL implementation's limits for this scene's output, at its ``output.*`` keys (as
-    ``pipeline.check_output_limits``)."""
-    from ..gpu.context import output_limit_problems
-    out = master.scene.output
-    problems = output_limit_problems(out.width, out.height, out.samples, info)
-    if problems:
-        raise SceneError([Diagnostic(str(master.path), *master.marks.find(("output", key)), f"output.{key}", msg)
-                          for key, msg in problems])
-
-
 def shot_keys(renderer: Renderer, master: ParsedScene, k: int) -> tuple[frozenset[str], frozenset[str]]:
     """(mesh keys, image keys) shot ``k`` uses: its frame 0's (compiled only) and every object's mesh."""
     memo = master.memo.setdefault(_KEYS, {})
@@ -235,7 +224,8 @@ def render_shot(renderer: Renderer, master: ParsedScene, frame: int, aovs: tuple
     t0 = time.perf_counter()
     scene = master.scene
     k, j = locate(scene, frame)
-    _check_output_limits(master, renderer.executor.info)   # at this file's output.* keys
+    from ..gpu.context import check_output_limits
+    check_output_limits(master, renderer.executor.info)   # at this file's output.* keys
     sp = shot_scene(master, k)
     state = (master.path, master.text)
     last = renderer._shot

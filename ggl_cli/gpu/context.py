@@ -52,6 +52,20 @@ def output_limit_problems(width: int, height: int, samples: int, info: GpuInfo) 
     return problems
 
 
+def check_output_limits(parsed, info) -> None:
+    """The limits of :func:`output_limit_problems` for a parsed scene's output, as scene errors
+    at its ``output.*`` keys (``parsed``: a :class:`~ggl_cli.schema.validate.ParsedScene`)."""
+    out = parsed.scene.output
+    problems = output_limit_problems(out.width, out.height, out.samples, info)
+    if problems:
+        from ..errors import Diagnostic, SceneError
+        diags = []
+        for key, msg in problems:
+            line, col = parsed.marks.find(("output", key))
+            diags.append(Diagnostic(str(parsed.path), line, col, f"output.{key}", msg))
+        raise SceneError(diags)
+
+
 def _missing_libraries(backend: str) -> list[str]:
     names = {"egl": ["EGL", "GL"], "x11": ["GL", "X11"]}.get(backend, [])
     return [f"lib{n}.so" for n in names if ctypes.util.find_library(n) is None]

@@ -7,16 +7,18 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from ..io.yamlmarks import Loc
+from ..renderlist import TargetDesc
 from . import models as m
 
 #: GPU memory all offscreen targets of a scene may take (their multisampled colour and depth
-#: and the resolved, mipmapped image), estimated as ``TargetDesc.bytes`` does.
+#: and the resolved, mipmapped image: the targets ``compile/views.py`` declares).
 MAX_TARGET_BYTES = 2 * 2 ** 30
 
 
 def _target_bytes(t: m.RenderTarget, samples: int) -> int:
-    msaa = t.width * t.height * samples * (16 + 4)
-    return msaa + t.width * t.height * 8 * 4 // 3
+    msaa = TargetDesc(t.width, t.height, color="rgba32f", depth="depth24", samples=samples)
+    resolved = TargetDesc(t.width, t.height, color="rgba16f", depth=None, mipmaps=True)
+    return msaa.bytes() + resolved.bytes()
 
 
 def _gib(n: int) -> str:
@@ -43,17 +45,18 @@ def problems(scene: m.Scene, add: Callable[..., None], check_object: Callable[[s
     if len(scene.targets) > m.MAX_TARGETS:
         add(("targets",), f"too many targets: {len(scene.targets)} (at most {m.MAX_TARGETS})", prefer_key=True)
     total = 0
+    one_too_large = False
     for name, t in scene.targets.items():
         check_camera(t.camera, ("targets", name, "camera"), f"target '{name}'")
         samples = t.samples if t.samples is not None else scene.output.samples
         need = _target_bytes(t, samples)
         total += need
         if need > MAX_TARGET_BYTES:
+            one_too_large = True
             add(("targets", name), f"target '{name}' is too large: {t.width}x{t.height} with {samples} sample(s) "
                 f"needs about {_gib(need)} of GPU memory (at most {_gib(MAX_TARGET_BYTES)} for all targets): "
                 f"lower its width, height or samples", prefer_key=True)
-    if total > MAX_TARGET_BYTES and all(_target_bytes(t, t.samples or scene.output.samples) <= MAX_TARGET_BYTES
-                                        for t in scene.targets.values()):
+    if total > MAX_TARGET_BYTES and not one_too_large:
         add(("targets",), f"the targets together need about {_gib(total)} of GPU memory "
             f"(at most {_gib(MAX_TARGET_BYTES)}): lower their sizes or samples", prefer_key=True)
 

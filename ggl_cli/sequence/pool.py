@@ -76,8 +76,7 @@ def _worker_main(scene_path: str, strict: bool, use_cache: bool, lp_threads: int
                 break
             if os.getppid() != parent_pid:           # orphaned: stop at once, not after the queue
                 return
-            result = (renderer.render(parsed, frame=current, aovs=aovs) if aovs
-                      else renderer.render(parsed, frame=current))
+            result = renderer.render(parsed, frame=current, aovs=aovs)
             if not warned:
                 results.put(("warnings", pid, [w.format() for w in result.warnings]))
                 warned = True

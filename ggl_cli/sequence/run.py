@@ -161,8 +161,7 @@ def run_sequence(parsed, plan: Plan, opts: Options, renderer=None) -> Outcome:
 
             def render(frame: int) -> np.ndarray:
                 t = time.perf_counter()
-                result = (renderer.render(parsed, frame=frame, aovs=opts.aovs) if opts.aovs
-                          else renderer.render(parsed, frame=frame))
+                result = renderer.render(parsed, frame=frame, aovs=opts.aovs)
                 outcome.render_seconds += time.perf_counter() - t
                 if outcome.first is None:
                     outcome.first = result
