@@ -94,11 +94,30 @@ class SkyboxRef:
     keys: tuple[str, ...]
 
 
+@dataclass(frozen=True)
+class EnvironmentRef:
+    """One part of a prefiltered environment (``gpu/environment.py``) made from the images
+    under ``keys`` in skybox ``form`` (faces, cross, strip, equirect; HDR or sRGB images):
+    ``specular`` (a cube map whose mip level i is GGX-prefiltered for roughness i / (levels - 1))
+    or ``irradiance`` (a cube map of the cosine-weighted mean radiance about each direction)."""
+
+    form: str
+    keys: tuple[str, ...]
+    part: Literal["specular", "irradiance"] = "specular"
+
+
+@dataclass(frozen=True)
+class BrdfLutRef:
+    """The split-sum BRDF lookup table (scale and bias on F0 by (N.V, roughness)), one per context."""
+
+    size: int = 128
+
+
 def image_keys(source) -> tuple[str, ...]:
-    """The image keys a texture source reads (none for a render target)."""
+    """The image keys a texture source reads (none for a render target or the BRDF LUT)."""
     if isinstance(source, TextureRef):
         return (source.key,)
-    if isinstance(source, SkyboxRef):
+    if isinstance(source, (SkyboxRef, EnvironmentRef)):
         return source.keys
     return ()
 
@@ -117,12 +136,14 @@ class TextureBinding:
 
     slot: int
     uniform: str
-    source: TextureRef | TargetRef | SkyboxRef
+    source: TextureRef | TargetRef | SkyboxRef | EnvironmentRef | BrdfLutRef
 
 
 #: Per-vertex attributes of a mesh's vertex buffer, in buffer order (``gpu.resources`` interleaves them).
 MESH_ATTRIBUTES: tuple[tuple[str, int], ...] = (("in_position", 3), ("in_normal", 3), ("in_uv", 2))
 COLOR_ATTRIBUTE: tuple[str, int] = ("in_color", 3)
+#: Normal-mapped draws: xyz the unit tangent, w the handedness (``assets/tangents.py``), after the colour.
+TANGENT_ATTRIBUTE: tuple[str, int] = ("in_tangent", 4)
 #: Per-instance attributes built from ``DrawItem.transforms``: the model matrix and its normal matrix.
 INSTANCE_ATTRIBUTES: tuple[tuple[str, int], ...] = (("in_model", 16), ("in_normal_matrix", 9))
 
@@ -138,6 +159,7 @@ class VertexLayout:
 
 MESH_LAYOUT = VertexLayout()
 MESH_LAYOUT_COLORS = VertexLayout(vertex=MESH_ATTRIBUTES + (COLOR_ATTRIBUTE,))
+MESH_LAYOUT_TANGENTS = VertexLayout(vertex=MESH_ATTRIBUTES + (TANGENT_ATTRIBUTE,))
 PROCEDURAL_LAYOUT = VertexLayout(vertex=(), instance=())
 #: Particles: no vertex buffer (the shader makes each quad's six corners), one row of
 #: ``DrawItem.instance_data`` per particle: centre, size, linear RGBA.
@@ -168,6 +190,17 @@ class MaterialParams:
     alpha_texture: TextureRef | None = None       # MTL map_d, linear (not sRGB-decoded)
     alpha_channel: Literal["a", "luma"] = "a"     # what of alpha_texture is read
     blend: Literal["opaque", "cutoff", "transparent"] = "opaque"
+    # shading: pbr (CONTRACT.md "Physically based shading"); other shadings ignore these
+    base: Vec3 = (0.8, 0.8, 0.8)                  # base colour (linear), times ``texture``
+    metallic: float = 0.0
+    roughness: float = 0.5
+    metallic_roughness_texture: TextureRef | None = None   # linear: G roughness, B metallic
+    normal_texture: TextureRef | None = None      # tangent space, linear
+    normal_scale: float = 1.0
+    occlusion_texture: TextureRef | None = None   # linear, R
+    occlusion_strength: float = 1.0
+    emissive_texture: TextureRef | None = None    # sRGB
+    emissive_strength: float = 1.0
 
     @property
     def transparent(self) -> bool:

@@ -25,7 +25,28 @@ uniform vec4 u_alpha_weights;       // which of its channels: (0,0,0,1) alpha or
 
 out vec4 f_color;
 
-#if !defined(PER_VERTEX) && !defined(UNLIT)
+#if defined(PBR)
+#include "include/pbr.glsl"
+uniform vec3 u_base_color;
+uniform float u_metallic;
+uniform float u_roughness;          // clamped to [0.045, 1] (compile/materials.py)
+uniform vec3 u_mat_emissive;        // emissive * emissive_strength
+#ifdef HAS_MR_MAP
+uniform sampler2D u_mr_map;         // linear: G multiplies roughness, B metallic
+#endif
+#ifdef HAS_NORMAL_MAP
+uniform sampler2D u_normal_map;     // tangent space, linear
+uniform float u_normal_scale;
+in vec4 v_tangent;
+#endif
+#ifdef HAS_OCCLUSION_MAP
+uniform sampler2D u_occlusion_map;  // R
+uniform float u_occlusion_strength;
+#endif
+#ifdef HAS_EMISSIVE_MAP
+uniform sampler2D u_emissive_map;   // sRGB
+#endif
+#elif !defined(PER_VERTEX) && !defined(UNLIT)
 #include "include/lighting.glsl"
 #endif
 #include "include/fog.glsl"
@@ -52,7 +73,39 @@ void main() {
     if (alpha < u_alpha_cutoff) discard;
 #endif
 #endif
-#if defined(UNLIT)
+#if defined(PBR)
+    vec3 N = normalize(v_normal);
+#ifdef HAS_NORMAL_MAP
+    // MikkTSpace: bitangent = w * cross(normal, tangent) from the interpolated (unnormalised)
+    // vectors; the map's (x, y) scaled by normal_scale. Back faces flip all three.
+    vec3 T = v_tangent.xyz;
+    vec3 B = v_tangent.w * cross(v_normal, T);
+    vec3 Ng = v_normal;
+    if (!gl_FrontFacing) { T = -T; B = -B; Ng = -Ng; }
+    vec3 tn = texture(u_normal_map, v_uv).rgb * 2.0 - 1.0;
+    tn.xy *= u_normal_scale;
+    N = normalize(tn.x * T + tn.y * B + tn.z * Ng);
+#else
+    if (!gl_FrontFacing) N = -N;
+#endif
+    float roughness = u_roughness;
+    float metallic = u_metallic;
+#ifdef HAS_MR_MAP
+    vec4 mr = texture(u_mr_map, v_uv);
+    roughness = clamp(roughness * mr.g, 0.045, 1.0);
+    metallic *= mr.b;
+#endif
+    float occlusion = 1.0;
+#ifdef HAS_OCCLUSION_MAP
+    occlusion = 1.0 + u_occlusion_strength * (texture(u_occlusion_map, v_uv).r - 1.0);
+#endif
+    vec3 emissive = u_mat_emissive;
+#ifdef HAS_EMISSIVE_MAP
+    emissive *= texture(u_emissive_map, v_uv).rgb;
+#endif
+    vec3 color = pbr_shade(v_world, N, u_base_color * v_color * tex, metallic, roughness, occlusion) + emissive;
+    tex = vec3(1.0);                    // the base colour already holds it; emissive is not textured by it
+#elif defined(UNLIT)
     vec3 color = u_mat_diffuse * v_color;
 #elif defined(PER_VERTEX)
     vec3 color = v_color;

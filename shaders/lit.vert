@@ -8,6 +8,10 @@ in vec2 in_uv;
 #ifdef HAS_VERTEX_COLOR
 in vec3 in_color;
 #endif
+#ifdef HAS_NORMAL_MAP
+in vec4 in_tangent;        // xyz unit tangent, w handedness (assets/tangents.py)
+out vec4 v_tangent;
+#endif
 in mat4 in_model;          // per instance
 in mat3 in_normal_matrix;  // per instance: inverse-transpose of the model's 3x3
 
@@ -32,6 +36,10 @@ void main() {
     vec4 world = in_model * vec4(in_position, 1.0);
     v_world = world.xyz;
     v_normal = in_normal_matrix * in_normal;
+#ifdef HAS_NORMAL_MAP
+    mat3 m3 = mat3(in_model);            // tangents follow the surface; a mirroring model flips w
+    v_tangent = vec4(m3 * in_tangent.xyz, determinant(m3) < 0.0 ? -in_tangent.w : in_tangent.w);
+#endif
     v_uv = in_uv * u_uv_scale + u_uv_offset;
 #ifdef HAS_VERTEX_COLOR
     vec3 tint = in_color;

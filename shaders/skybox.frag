@@ -15,6 +15,9 @@ uniform samplerCube u_sky;
 #ifdef FOG_SKY
 uniform float u_far;
 #endif
+#ifdef SKY_SCALE
+uniform float u_sky_scale;          // environment.intensity, where the environment image is the sky
+#endif
 
 out vec4 f_color;
 
@@ -46,6 +49,9 @@ vec3 sky_color(vec3 d) {
 
 void main() {
     vec3 c = sky_color(normalize(v_dir));
+#ifdef SKY_SCALE
+    c *= u_sky_scale;
+#endif
 #ifdef FOG_SKY
     float f = fog_visibility(u_far);
     if (u_fog_mode != 0) c = f * c + (1.0 - f) * u_fog_color;

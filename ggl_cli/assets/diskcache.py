@@ -65,6 +65,8 @@ from .meshformat import MeshFormat
 
 CACHE_FORMAT = 2          # layout of the entry files themselves (1: .npz)
 ENTRY_SUFFIX = ".gglmesh"
+#: Entries of this format: meshes and prefiltered environments (``envcache.py``).
+ENTRY_SUFFIXES = (ENTRY_SUFFIX, ".gglenv")
 MAGIC = b"GGLMESH\x00"
 ALIGN = 64
 
@@ -76,9 +78,9 @@ PRUNE_LOCK_WAIT_S = 2.0   # how long a prune waits for another process's to fini
 MMAP_MIN_BYTES = 1 << 20  # entries this big are memory-mapped; smaller ones are just read
 
 _MB = 1024 * 1024
-_ENTRY_RE = re.compile(r"[0-9a-f]{64}(\.gglmesh|\.npz)")
+_ENTRY_RE = re.compile(r"[0-9a-f]{64}(\.gglmesh|\.gglenv|\.npz)")
 _INDEX_RE = re.compile(r"[0-9a-f]{40}\.json")
-_TEMP_RE = re.compile(r"\.([0-9a-f]{64}(\.gglmesh|\.npz)|[0-9a-f]{40}\.json)\..+\.tmp")
+_TEMP_RE = re.compile(r"\.([0-9a-f]{64}(\.gglmesh|\.gglenv|\.npz)|[0-9a-f]{40}\.json)\..+\.tmp")
 _SHARD_RE = re.compile(r"[0-9a-f]{2}")
 _DTYPES = {"<f4": np.float32, "<u4": np.uint32}
 
@@ -450,7 +452,7 @@ def scan_cache(root: Path) -> list[CacheFile]:
             elif want is _INDEX_RE:
                 kind = "index"
             else:
-                kind = "entry" if e.name.endswith(ENTRY_SUFFIX) else "old"
+                kind = "entry" if e.name.endswith(ENTRY_SUFFIXES) else "old"
             out.append(CacheFile(Path(e.path), st.st_size, st.st_mtime_ns, kind))
     return out
 

@@ -40,6 +40,8 @@ def key_path(key: str) -> Path:
     return Path(key.rsplit("@", 1)[0])
 
 
+#: ``TANGENTS_PREFIX + mesh key``: that mesh with tangents (``MeshData.tangents``) in its vertex array.
+TANGENTS_PREFIX = "tangents:"
 BUDGET_ENV = "GGL_ASSET_CACHE_MB"
 DEFAULT_BUDGET_MB = 256.0
 
@@ -52,7 +54,8 @@ def budget_bytes(mb: float | None = None) -> int:
 def _nbytes(data) -> int:
     """The memory of a decoded mesh's or image's arrays (views of one array counted once)."""
     roots: dict[int, int] = {}
-    arrays = [getattr(data, name, None) for name in ("positions", "normals", "uvs", "colors", "indices", "pixels")]
+    arrays = [getattr(data, name, None) for name in ("positions", "normals", "uvs", "colors", "indices", "pixels",
+                                                "tangents")]
     memo = getattr(data, "vertex_memo", None)          # a mesh's interleaved vertex array, once built
     if isinstance(memo, tuple) and len(memo) == 2:
         arrays.append(memo[1])
@@ -121,6 +124,13 @@ class AssetLibrary:
         if key.startswith("builtin:"):
             from .primitives import builtin_mesh
             data = builtin_mesh(key[len("builtin:"):])
+        elif key.startswith(TANGENTS_PREFIX):       # a mesh with per-vertex tangents (normal maps)
+            from dataclasses import replace
+
+            from .tangents import vertex_tangents
+            base = self.mesh(key[len(TANGENTS_PREFIX):])
+            data = replace(base, tangents=vertex_tangents(base.positions, base.normals, base.uvs, base.indices),
+                           vertex_memo=None)
         elif key.startswith("file:"):
             from .registry import load_mesh_file
             path = key_path(key[len("file:"):])
@@ -161,6 +171,27 @@ class AssetLibrary:
         self._images[key] = data
         self._touch("image", key)
         return data
+
+    def hdr_image(self, key: str):
+        """A linear high-dynamic-range image (``.hdr``, ``.exr``): :class:`~ggl_cli.assets.hdr.HdrImage`."""
+        hit = self._images.get(key)
+        if hit is not None:
+            self._touch("image", key)
+            self.stats.image_hits += 1
+            return hit
+        from .hdr import load_hdr
+        data = load_hdr(key_path(key))
+        self.stats.image_loads += 1
+        self._images[key] = data
+        self._touch("image", key)
+        return data
+
+    def any_image(self, key: str):
+        """:meth:`hdr_image` for an HDR file, else :meth:`image` (skyboxes and environments take both)."""
+        from .registry_names import HDR_EXTENSIONS
+        if key_path(key).suffix.lower() in HDR_EXTENSIONS:
+            return self.hdr_image(key)
+        return self.image(key)
 
     def retain_only(self, mesh_keys: set[str], image_keys: set[str]) -> None:
         """After a render: keep what it used (``mesh_keys``, ``image_keys``); drop older

@@ -63,6 +63,9 @@ class MeshData:
     #: trusted only while those are the very arrays it was built from (see :meth:`vertex_array`).
     vertex_memo: tuple[tuple[np.ndarray | None, ...], np.ndarray] | None = field(
         default=None, repr=False)
+    #: (N, 4) float32 unit tangents and handedness, or None: only meshes drawn with a normal
+    #: map have them (``AssetLibrary.mesh("tangents:" + key)``); last in the vertex array.
+    tangents: np.ndarray | None = None
 
     @property
     def vertex_count(self) -> int:
@@ -86,15 +89,16 @@ class MeshData:
         return np.array(memo[1], np.float32), memo[2]
 
     def vertex_array(self) -> np.ndarray:
-        """(N, 8) float32, C-contiguous: position, normal, uv per vertex ((N, 11) with colours
-        last): the layout of the GPU vertex buffer (``renderlist.MESH_LAYOUT``).
+        """(N, 8) float32, C-contiguous: position, normal, uv per vertex ((N, 11) with colours,
+        then 4 more with tangents): the layout of the GPU vertex buffer (``renderlist.MESH_LAYOUT``).
 
         Built once per mesh; a mesh from the disk cache already has it (its ``positions``,
         ``normals``... are column views of the stored array), so no copy is made at all.
         """
-        parts = (self.positions, self.normals, self.uvs, self.colors)
+        parts = (self.positions, self.normals, self.uvs, self.colors, self.tangents)
         memo = self.vertex_memo
-        if memo is None or any(a is not b for a, b in zip(memo[0], parts)):
+        if memo is None or any(a is not b for a, b in zip(memo[0], parts)) or (
+                len(memo[0]) < len(parts) and self.tangents is not None):
             cols = [a for a in parts if a is not None]
             arr = np.ascontiguousarray(np.concatenate(cols, axis=1), dtype=np.float32)
             memo = (parts, arr)

@@ -2,3 +2,6 @@
 
 MESH_EXTENSIONS = (".obj",)
 IMAGE_EXTENSIONS = (".png", ".jpg", ".jpeg", ".bmp", ".tga")
+HDR_EXTENSIONS = (".hdr", ".exr")
+#: Images an environment or a skybox may be: the textures' formats and linear HDR radiance.
+ENVIRONMENT_EXTENSIONS = IMAGE_EXTENSIONS + HDR_EXTENSIONS

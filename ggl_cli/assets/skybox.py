@@ -37,12 +37,18 @@ MIN_EQUIRECT_HEIGHT = 2
 @dataclass(frozen=True, eq=False)
 class SkyboxData:
     """Decoded skybox: ``faces`` (six (S, S, 4) uint8 RGBA, px nx py ny pz nz, each upright
-    and unmirrored seen from inside) for the cube forms, or ``equirect`` ((H, 2H, 4) uint8)."""
+    and unmirrored seen from inside) for the cube forms, or ``equirect`` ((H, 2H, 4) uint8).
+    From HDR images (``hdr``) they are (S, S, 3) / (H, 2H, 3) float32 linear radiance."""
 
     form: str
     faces: tuple[np.ndarray, ...] = ()
     equirect: np.ndarray | None = None
     sources: tuple[str, ...] = ()            # the image files, for messages
+
+    @property
+    def hdr(self) -> bool:
+        first = self.equirect if self.equirect is not None else self.faces[0]
+        return first.dtype == np.float32
 
     @property
     def size(self) -> int:
@@ -166,9 +172,21 @@ def gl_face(index: int, face: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(out)
 
 
+def _images(library, keys: Sequence[str]) -> list:
+    """The decoded images: 8-bit sRGB (``ImageData``) or linear HDR (``HdrImage``, ``.hdr`` / ``.exr``).
+    A set of faces must not mix the two."""
+    images = [library.any_image(k) for k in keys]
+    kinds = {img.pixels.dtype == np.float32 for img in images}
+    if len(kinds) > 1:
+        hdr = next(img for img in images if img.pixels.dtype == np.float32)
+        raise AssetError.at(_name(hdr), "skybox faces mix HDR (.hdr, .exr) and 8-bit images: use one kind for all six")
+    return images
+
+
 def load(library, form: str, keys: Sequence[str]) -> SkyboxData:
-    """Decode (through ``library``) and check the images under ``keys``; the skybox's CPU data."""
-    images = [library.image(k) for k in keys]
+    """Decode (through ``library``) and check the images under ``keys``; the skybox's CPU data
+    (uint8 RGBA for sRGB images, float32 RGB linear radiance for HDR ones)."""
+    images = _images(library, keys)
     check(form, images)
     sources = tuple(_name(img) for img in images)
     if form == "equirect":
@@ -178,4 +196,4 @@ def load(library, form: str, keys: Sequence[str]) -> SkyboxData:
 
 def validate(library, form: str, keys: Sequence[str]) -> None:
     """Decode and check without building the faces (``ggl check`` and compiling)."""
-    check(form, [library.image(k) for k in keys])
+    check(form, _images(library, keys))

@@ -58,8 +58,8 @@ def split(items: list[DrawItem]) -> tuple[list[DrawItem], list[DrawItem]]:
 def _transparent_items(b: FrameBuilder, kind: DrawKind, idx: np.ndarray, world: np.ndarray,
                        spheres: np.ndarray, eye: np.ndarray) -> list[DrawItem]:
     state = replace(kind.state, depth_write=False, blend="alpha")
-    textures = surface_textures(kind.material)
-    uniforms = surface_uniforms(kind.material, kind.program)
+    textures = surface_textures(kind.material, kind.program, b.environment)
+    uniforms = surface_uniforms(kind.material, kind.program, b.environment)
     content = (kind.mesh.key, kind.mesh.first_triangle, kind.mesh.triangle_count, kind.program.defines,
                repr(kind.material), repr(kind.layout))
     out = []
@@ -104,8 +104,8 @@ def batch(b: FrameBuilder, shown: np.ndarray) -> list[DrawItem]:
         mid = material_ids.setdefault(kind.material, len(material_ids))
         items.append(DrawItem(names=_pick(b.names, idx), mesh=kind.mesh, program=kind.program, state=kind.state,
                               transforms=transforms, bounds=bounds, layout=kind.layout,
-                              textures=surface_textures(kind.material),
-                              uniforms=surface_uniforms(kind.material, kind.program),
+                              textures=surface_textures(kind.material, kind.program, b.environment),
+                              uniforms=surface_uniforms(kind.material, kind.program, b.environment),
                               sort_key=(OPAQUE, kind.program.defines, mid, depth)))
     items.sort(key=lambda it: it.sort_key)
     transparent.sort(key=lambda it: it.sort_key)

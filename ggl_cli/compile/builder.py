@@ -31,7 +31,7 @@ from ..renderlist import (
 )
 from ..schema.validate import ParsedScene
 from .evaluate import Instant
-from .materials import Materials
+from .materials import EnvironmentParams, Materials
 
 
 @dataclass(frozen=True)
@@ -71,6 +71,7 @@ class FrameBuilder:
     passes_after: list[Pass] = field(default_factory=list)        # passes run after the output pass (insets)
     prefix: str = ""                                              # names of this view's own targets and
                                                                   # passes start with it (offscreen views)
+    environment: EnvironmentParams | None = None                  # the scene's environment light (environment.py)
 
     def add_kind(self, kinds: tuple[DrawKind, ...]) -> int:
         """Register the draw kinds of one kind of row; returns its id for :meth:`add_rows`."""

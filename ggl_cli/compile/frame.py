@@ -57,6 +57,9 @@ def compile_view(parsed: ParsedScene, library: AssetLibrary, inst: Instant,
     b = FrameBuilder(parsed=parsed, library=library, instant=inst,
                      camera=camera_data(inst.camera, inst.output.width, inst.output.height),
                      materials=Materials(parsed, library, inst.materials), prefix=prefix)
+    if parsed.scene.environment is not None:
+        from . import environment
+        b.environment = environment.params(b)
     for produce in PRODUCERS:
         produce(b)
     shown, culled = batching.cull(b)

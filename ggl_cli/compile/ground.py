@@ -8,10 +8,11 @@ import math
 
 import numpy as np
 
-from ..renderlist import MESH_LAYOUT, MeshRef, RenderState
+from ..assets.library import TANGENTS_PREFIX
+from ..renderlist import MESH_LAYOUT, MESH_LAYOUT_TANGENTS, MeshRef, RenderState
 from . import transforms as tf
 from .builder import DrawKind, FrameBuilder
-from .materials import surface_program
+from .materials import needs_tangents, surface_program
 from .shadows import shadow_signature
 
 PLANE = "builtin:plane"
@@ -23,8 +24,13 @@ def produce(b: FrameBuilder) -> None:
         return
     params = b.materials.scene(g.material, uv_scale=(g.texture_repeat, g.texture_repeat))
     b.library.mesh(PLANE)
-    prog = surface_program(g.shading, params.texture is not None, False, params, shadow_signature(b.instant.lights))
-    kind = b.add_kind((DrawKind(MeshRef(PLANE, 0, 2), prog, params, RenderState(cull="none"), MESH_LAYOUT),))
+    prog = surface_program(g.shading, params.texture is not None, False, params, shadow_signature(b.instant.lights),
+                           environment=b.environment is not None)
+    mesh, layout = PLANE, MESH_LAYOUT
+    if needs_tangents(g.shading, params):
+        mesh, layout = TANGENTS_PREFIX + PLANE, MESH_LAYOUT_TANGENTS
+        b.library.mesh(mesh)
+    kind = b.add_kind((DrawKind(MeshRef(mesh, 0, 2), prog, params, RenderState(cull="none"), layout),))
     h = g.size / 2.0
     b.add_rows(["ground"], tf.scaling((g.size, 1.0, g.size))[None],
                np.array([[0.0, 0.0, 0.0, g.size * math.sqrt(0.5)]]), np.array([kind]),

@@ -16,14 +16,24 @@ from __future__ import annotations
 
 from collections import OrderedDict
 from collections.abc import Mapping
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Literal
 
 import numpy as np
 
 from ..assets.library import AssetLibrary
-from ..renderlist import MAX_LIGHTS, MaterialParams, ProgramKey, TargetRef, TextureBinding, TextureRef, UniformValue
+from ..renderlist import (
+    MAX_LIGHTS,
+    BrdfLutRef,
+    EnvironmentRef,
+    MaterialParams,
+    ProgramKey,
+    TargetRef,
+    TextureBinding,
+    TextureRef,
+    UniformValue,
+)
 from ..schema import models as m
 from ..schema.validate import ParsedScene
 
@@ -33,28 +43,66 @@ DEFAULT_MATERIAL = m.Material()
 def target_name(name: str) -> str:
     """The render target holding offscreen view ``name`` (``targets:``), as materials sample it."""
     return f"target:{name}"
-#: Texture units of a surface draw: the diffuse texture, the MTL map_d alpha texture.
-TEXTURE_SLOT, ALPHA_MAP_SLOT = 0, 1
+#: Texture units of a surface draw: the diffuse (base colour) texture, the MTL map_d alpha
+#: texture; for pbr the metallic-roughness, normal, occlusion and emissive maps, the
+#: environment's specular and irradiance cubes and the BRDF LUT (shadow maps use 4..7).
+TEXTURE_SLOT, ALPHA_MAP_SLOT, MR_SLOT, NORMAL_SLOT = 0, 1, 2, 3
+OCCLUSION_SLOT, EMISSIVE_SLOT, ENV_SPECULAR_SLOT, ENV_IRRADIANCE_SLOT, BRDF_LUT_SLOT = 8, 9, 10, 11, 12
 #: ``u_alpha_weights`` by ``MaterialParams.alpha_channel``: alpha = dot(texel, weights).
 ALPHA_WEIGHTS = {"a": (0.0, 0.0, 0.0, 1.0), "luma": (0.2126, 0.7152, 0.0722, 0.0)}
 AlphaChannel = Literal["a", "luma"]
 Blend = Literal["opaque", "cutoff", "transparent"]
+#: The contract's roughness clamp (alpha = roughness^2 never below 0.045^2).
+MIN_ROUGHNESS = 0.045
+#: pbr maps: (MaterialParams field, define, sampler uniform, texture unit).
+PBR_MAPS = (("metallic_roughness_texture", "HAS_MR_MAP", "u_mr_map", MR_SLOT),
+            ("normal_texture", "HAS_NORMAL_MAP", "u_normal_map", NORMAL_SLOT),
+            ("occlusion_texture", "HAS_OCCLUSION_MAP", "u_occlusion_map", OCCLUSION_SLOT),
+            ("emissive_texture", "HAS_EMISSIVE_MAP", "u_emissive_map", EMISSIVE_SLOT))
+
+
+@dataclass(frozen=True)
+class EnvironmentParams:
+    """The scene's environment light as surface draws sample it (``compile/environment.py``)."""
+
+    specular: EnvironmentRef
+    irradiance: EnvironmentRef
+    intensity: float
+    rotation: bytes                 # mat3, world -> the environment image's frame, column-major float32
+    levels: int                     # mip levels of the specular cube (roughness i / (levels - 1))
+
+
+def needs_tangents(shading: str, material: MaterialParams) -> bool:
+    """A pbr surface with a normal map draws with per-vertex tangents (``in_tangent``)."""
+    return shading == "pbr" and material.normal_texture is not None
 
 
 def surface_program(shading: str, textured: bool, vertex_colors: bool,
                     material: MaterialParams | None = None,
-                    shadows: tuple[tuple[int, int], ...] = ()) -> ProgramKey:
+                    shadows: tuple[tuple[int, int], ...] = (), environment: bool = False) -> ProgramKey:
     """``shaders/lit.*`` with the defines of a shading mode (and of ``material``'s alpha
     handling: none for opaque materials, so their programs never change). ``shadows``: (kind
     code, filter taps) of each shadow map the surface receives (``RECEIVE_SHADOWS`` = their
-    number, ``SHADOW_KIND_<j>``, ``SHADOW_TAPS_<j>``; unlit receives none)."""
+    number, ``SHADOW_KIND_<j>``, ``SHADOW_TAPS_<j>``; unlit receives none). ``environment``:
+    the scene has an ``environment`` (pbr: ``ENVIRONMENT``, image-based light; blinn and
+    phong: ``ENV_DIFFUSE``, its diffuse term); pbr maps add ``HAS_*_MAP``."""
     defines: dict[str, str] = {"MAX_LIGHTS": str(MAX_LIGHTS)}
     if shading == "unlit":
         defines["UNLIT"] = "1"
+    elif shading == "pbr":
+        defines["PBR"] = "1"
+        if environment:
+            defines["ENVIRONMENT"] = "1"
+        if material is not None:
+            for field_name, define, _, _ in PBR_MAPS:
+                if getattr(material, field_name) is not None:
+                    defines[define] = "1"
     else:
         defines["SPECULAR_" + ("PHONG" if shading.startswith("phong") else "BLINN")] = "1"
         if shading.endswith("_vertex"):
             defines["PER_VERTEX"] = "1"
+        if environment:
+            defines["ENV_DIFFUSE"] = "1"
     if textured:
         defines["HAS_TEXTURE"] = "1"
     if vertex_colors:
@@ -71,7 +119,19 @@ def surface_program(shading: str, textured: bool, vertex_colors: bool,
     return ProgramKey("lit", tuple(sorted(defines.items())))
 
 
-def surface_uniforms(mat: MaterialParams, program: ProgramKey) -> tuple[tuple[str, UniformValue], ...]:
+def _environment_uniforms(env: EnvironmentParams | None,
+                          defines: dict[str, str]) -> tuple[tuple[str, UniformValue], ...]:
+    if env is None or not ("ENVIRONMENT" in defines or "ENV_DIFFUSE" in defines):
+        return ()
+    out: tuple[tuple[str, UniformValue], ...] = (("u_env_intensity", env.intensity),
+                                                  ("u_env_rotation", env.rotation))
+    if "ENVIRONMENT" in defines:
+        out += (("u_env_lod", float(env.levels - 1)),)
+    return out
+
+
+def surface_uniforms(mat: MaterialParams, program: ProgramKey,
+                     env: EnvironmentParams | None = None) -> tuple[tuple[str, UniformValue], ...]:
     """The per-draw uniforms of ``shaders/lit.*`` (an unlit program has no specular terms)."""
     base: tuple[tuple[str, UniformValue], ...] = (
         ("u_mat_ambient", mat.ambient), ("u_mat_diffuse", mat.diffuse),
@@ -85,16 +145,37 @@ def surface_uniforms(mat: MaterialParams, program: ProgramKey) -> tuple[tuple[st
             base += (("u_alpha_weights", ALPHA_WEIGHTS[mat.alpha_channel]),)
     if ("UNLIT", "1") in program.defines:
         return base
+    if "PBR" in defines:
+        emissive = tuple(float(c) * mat.emissive_strength for c in mat.emissive)
+        base += (("u_base_color", mat.base), ("u_metallic", float(mat.metallic)),
+                 ("u_roughness", float(max(MIN_ROUGHNESS, mat.roughness))), ("u_mat_emissive", emissive))
+        if "HAS_NORMAL_MAP" in defines:
+            base += (("u_normal_scale", float(mat.normal_scale)),)
+        if "HAS_OCCLUSION_MAP" in defines:
+            base += (("u_occlusion_strength", float(mat.occlusion_strength)),)
+        return base + _environment_uniforms(env, defines)
     return base + (("u_mat_specular", mat.specular), ("u_mat_shininess", mat.shininess),
-                   ("u_mat_emissive", mat.emissive))
+                   ("u_mat_emissive", mat.emissive)) + _environment_uniforms(env, defines)
 
 
-def surface_textures(mat: MaterialParams) -> tuple[TextureBinding, ...]:
+def surface_textures(mat: MaterialParams, program: ProgramKey | None = None,
+                     env: EnvironmentParams | None = None) -> tuple[TextureBinding, ...]:
     out = []
     if mat.texture is not None:
         out.append(TextureBinding(TEXTURE_SLOT, "u_texture", mat.texture))
     if mat.alpha_texture is not None and mat.blend != "opaque":
         out.append(TextureBinding(ALPHA_MAP_SLOT, "u_alpha_map", mat.alpha_texture))
+    defines = program.define_dict() if program is not None else {}
+    if "PBR" in defines:
+        for field_name, define, uniform, slot in PBR_MAPS:
+            ref = getattr(mat, field_name)
+            if ref is not None and define in defines:
+                out.append(TextureBinding(slot, uniform, ref))
+        out.append(TextureBinding(BRDF_LUT_SLOT, "u_brdf_lut", BrdfLutRef()))
+    if env is not None and "ENVIRONMENT" in defines:
+        out.append(TextureBinding(ENV_SPECULAR_SLOT, "u_env_specular", env.specular))
+    if env is not None and ("ENVIRONMENT" in defines or "ENV_DIFFUSE" in defines):
+        out.append(TextureBinding(ENV_IRRADIANCE_SLOT, "u_env_irradiance", env.irradiance))
     return tuple(out)
 
 
@@ -152,8 +233,17 @@ def _params_from_scene(mat: m.Material, parsed: ParsedScene, library: AssetLibra
         tex = TargetRef(target_name(mat.texture[len(m.TARGET_PREFIX):]))
     elif mat.texture is not None:
         tex = TextureRef(key=library.image_key(parsed.resolve(mat.texture)))
+    def linear(path: str | None, srgb: bool = False) -> TextureRef | None:
+        return None if path is None else TextureRef(key=library.image_key(parsed.resolve(path)), srgb=srgb)
     params = MaterialParams(ambient=mat.ambient_color, diffuse=mat.diffuse, specular=mat.specular,
-                            shininess=float(mat.shininess), emissive=mat.emissive, texture=tex, uv_scale=uv_scale)
+                            shininess=float(mat.shininess), emissive=mat.emissive, texture=tex, uv_scale=uv_scale,
+                            base=mat.base, metallic=float(mat.metallic), roughness=float(mat.roughness),
+                            metallic_roughness_texture=linear(mat.metallic_roughness_texture),
+                            normal_texture=linear(mat.normal_texture), normal_scale=float(mat.normal_scale),
+                            occlusion_texture=linear(mat.occlusion_texture),
+                            occlusion_strength=float(mat.occlusion_strength),
+                            emissive_texture=linear(mat.emissive_texture, srgb=True),
+                            emissive_strength=float(mat.emissive_strength))
     return _with_alpha(params, library, float(mat.opacity), mat.alpha_cutoff, None)
 
 

@@ -17,23 +17,24 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..assets.library import AssetLibrary
-from ..renderlist import MESH_LAYOUT, MESH_LAYOUT_COLORS, MeshRef, RenderState
+from ..assets.library import TANGENTS_PREFIX
+from ..renderlist import MESH_LAYOUT, MESH_LAYOUT_COLORS, TANGENT_ATTRIBUTE, MeshRef, RenderState, VertexLayout
 from ..schema import models as m
 from ..schema.validate import ParsedScene
 from . import transforms as tf
 from .builder import DrawKind, FrameBuilder
 from .evaluate import ObjectTable
-from .materials import Materials, surface_program
+from .materials import Materials, needs_tangents, surface_program
 from .shadows import shadow_signature
 
 OPEN_MESHES = ("plane", "quad")     # single-sided geometry: draw both faces
 
 
 def _draw_kinds(obj: m.SceneObject, mesh_key: str, data, materials: Materials,
-                shadows: tuple[tuple[int, int], ...] = ()) -> tuple[DrawKind, ...]:
+                shadows: tuple[tuple[int, int], ...] = (), environment: bool = False) -> tuple[DrawKind, ...]:
     closed = obj.mesh not in OPEN_MESHES and obj.mesh in m.BUILTIN_MESHES
     state = RenderState(cull="back" if closed else "none")
-    layout = MESH_LAYOUT_COLORS if data.colors is not None else MESH_LAYOUT
+    plain = MESH_LAYOUT_COLORS if data.colors is not None else MESH_LAYOUT
     out = []
     for g in data.groups or ():
         if obj.material is not None:
@@ -43,8 +44,13 @@ def _draw_kinds(obj: m.SceneObject, mesh_key: str, data, materials: Materials,
         else:
             params = materials.scene(None)
         prog = surface_program(obj.shading, params.texture is not None, data.colors is not None, params,
-                               shadows if obj.receive_shadows else ())
-        out.append(DrawKind(MeshRef(mesh_key, g.start, g.count), prog, params, state, layout))
+                               shadows if obj.receive_shadows else (), environment=environment)
+        key, layout = mesh_key, plain
+        if needs_tangents(obj.shading, params):      # normal-mapped: the mesh with its tangents
+            key = TANGENTS_PREFIX + mesh_key
+            layout = VertexLayout(vertex=plain.vertex + (TANGENT_ATTRIBUTE,))
+            materials.library.mesh(key)
+        out.append(DrawKind(MeshRef(key, g.start, g.count), prog, params, state, layout))
     return tuple(out)
 
 
@@ -155,5 +161,6 @@ def produce(b: FrameBuilder) -> None:
     shadows = shadow_signature(b.instant.lights)
     ids = np.empty(len(table.kind_keys), np.int64)
     for i, obj in enumerate(table.kind_objects):
-        ids[i] = b.add_kind(_draw_kinds(obj, p.mesh_keys[i], p.meshes[i], b.materials, shadows))
+        ids[i] = b.add_kind(_draw_kinds(obj, p.mesh_keys[i], p.meshes[i], b.materials, shadows,
+                                        b.environment is not None))
     b.add_rows(table.names, p.model, p.spheres, ids[table.kind_index], casts=table.cast)

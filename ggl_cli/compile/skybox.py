@@ -34,12 +34,14 @@ def sky_ref(b: FrameBuilder) -> SkyboxRef | None:
     return SkyboxRef(form=sky.form, keys=tuple(b.library.image_key(p) for p in paths))
 
 
-def sky_program(equirect: bool, fog_sky: bool) -> ProgramKey:
+def sky_program(equirect: bool, fog_sky: bool, scaled: bool = False) -> ProgramKey:
     defines = {"MAX_LIGHTS": str(MAX_LIGHTS)}
     if equirect:
         defines["EQUIRECT"] = "1"
     if fog_sky:
         defines["FOG_SKY"] = "1"
+    if scaled:
+        defines["SKY_SCALE"] = "1"
     return ProgramKey("skybox", tuple(sorted(defines.items())))
 
 
@@ -56,16 +58,26 @@ def sky_inverse(b: FrameBuilder, rotation: float) -> np.ndarray:
 
 def produce(b: FrameBuilder) -> None:
     ref = sky_ref(b)
-    if ref is None:
-        return
-    sky = b.instant.skybox
-    assert sky is not None
+    scale = 1.0
+    if ref is None:                      # environment.background: the environment image as the sky
+        if b.parsed.scene.environment is None:
+            return
+        from .environment import background
+        shown = background(b)
+        if shown is None:
+            return
+        ref, rotation, scale = shown
+    else:
+        assert b.instant.skybox is not None
+        rotation = b.instant.skybox.rotation
     sky_assets.validate(b.library, ref.form, ref.keys)
     fog = b.instant.fog
     fog_sky = fog is not None and fog.sky
-    uniforms: tuple = (("u_sky_inverse", sky_inverse(b, sky.rotation).T.astype(np.float32).tobytes()),)
+    uniforms: tuple = (("u_sky_inverse", sky_inverse(b, rotation).T.astype(np.float32).tobytes()),)
     if fog_sky:
         uniforms += (("u_far", float(b.instant.camera.far)),)
-    b.items.append(fullscreen_item("skybox", sky_program(ref.form == "equirect", fog_sky),
+    if scale != 1.0:
+        uniforms += (("u_sky_scale", scale),)
+    b.items.append(fullscreen_item("skybox", sky_program(ref.form == "equirect", fog_sky, scale != 1.0),
                                    textures=(TextureBinding(0, "u_sky", ref),), uniforms=uniforms,
                                    state=SKY_STATE))

@@ -20,13 +20,14 @@ program does not declare an error instead of a silent skip.
 from __future__ import annotations
 
 import os
+from collections import OrderedDict
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..errors import OptionError, RenderFailure
-from ..renderlist import DrawItem, Pass, RenderList, SkyboxRef, TextureRef, graph_problems
+from ..renderlist import BrdfLutRef, DrawItem, EnvironmentRef, Pass, RenderList, SkyboxRef, TextureRef, graph_problems
 from . import passdata, shader_source
 from .context import create_context, gpu_info, output_limit_problems
 from .refcache import IdleLru, budget_bytes
@@ -89,6 +90,10 @@ class Executor:
         self._pass_block: moderngl.Buffer | None = None  # the PassData uniform buffer
         self._held: list[tuple[str, object]] = []      # what the last frame acquired
         self._released = False
+        self._environments: OrderedDict[tuple, object] = OrderedDict()   # prefiltered CPU copies, LRU
+        self._lut: np.ndarray | None = None
+        self._prefilter_programs: set = set()          # programs a prefilter acquired (released after it)
+        self.environment_stats = {"prefiltered": 0, "disk_hits": 0, "memory_hits": 0, "seconds": 0.0}
 
     # -- lifecycle -------------------------------------------------------------------------
     def __enter__(self) -> Executor:
@@ -221,6 +226,7 @@ class Executor:
         held: list[tuple[str, object]] = []
         stats = FrameStats(culled=len(rl.culled), passes=len(rl.passes))
         try:
+            self._prepare_environments(rl)
             targets = self._acquire_targets(rl)
             for p in rl.passes:
                 self._run_pass(p, targets, held, stats)
@@ -246,6 +252,104 @@ class Executor:
             stats.idle[k], stats.bytes[k], stats.idle_bytes[k] = m["idle"], m["bytes"], m["idle_bytes"]
         stats.budget = self.lru.budget
         return Frame(pixels=pixels, stats=stats, frame=rl.frame, aovs=aovs)
+
+    # -- environments (gpu/environment.py) -------------------------------------------------
+    MAX_ENVIRONMENTS = 4        # prefiltered environments kept on the CPU (their textures: the GPU cache)
+
+    def _prepare_environments(self, rl: RenderList) -> None:
+        """Make (or find in memory or on disk) the prefiltered data of every environment and the
+        LUT this frame samples whose textures are not resident, before any pass draws (the
+        prefilter draws into its own targets)."""
+        cache = self.resources.textures.cache
+        for p in rl.passes:
+            for it in p.items:
+                for binding in it.textures:
+                    src = binding.source
+                    if isinstance(src, EnvironmentRef) and src not in cache:
+                        self._environment(src.form, src.keys)
+                    elif isinstance(src, BrdfLutRef) and src not in cache:
+                        self._brdf_lut(src.size)
+
+    def _env_disk(self):
+        if not self.library.use_disk_cache:
+            return None
+        from ..assets.envcache import EnvironmentDiskCache
+        root = self.library.disk_cache.root if self.library.disk_cache is not None else None
+        return EnvironmentDiskCache(root)
+
+    def _program_for(self, key):
+        program = self.resources.programs.acquire(key)
+        self._prefilter_programs.add(key)
+        return program
+
+    def _environment(self, form: str, keys: tuple[str, ...]):
+        import time
+
+        from . import environment as env
+        ident = (form, keys)
+        hit = self._environments.get(ident)
+        if hit is not None:
+            self._environments.move_to_end(ident)
+            self.environment_stats["memory_hits"] += 1
+            return hit
+        t0 = time.perf_counter()
+        disk = self._env_disk()
+        from ..assets.envcache import content_key
+        key = content_key("environment", env.PREFILTER_VERSION,
+                          (form, str(env.SPECULAR_SIZE), str(env.SPECULAR_SAMPLES), *keys))
+        stored = disk.load(key) if disk is not None else None
+        data = None
+        if stored is not None:
+            try:
+                data = env.PrefilteredEnvironment(
+                    specular=tuple(stored[f"specular{i}"] for i in range(env.SPECULAR_LEVELS)),
+                    irradiance=stored["irradiance"])
+                self.environment_stats["disk_hits"] += 1
+            except KeyError:
+                data = None
+        if data is None:
+            kind, arrays = env.source_radiance(self.library, form, keys)
+            self.make_current()
+            self._prefilter_programs = set()
+            try:
+                data = env.prefilter(self.ctx, self._program_for, self.state, kind, arrays)
+            finally:
+                self.state.reset()
+                for k in self._prefilter_programs:
+                    self.resources.programs.release(k)
+            self.environment_stats["prefiltered"] += 1
+            if disk is not None:
+                disk.store(key, {**{f"specular{i}": a for i, a in enumerate(data.specular)},
+                                 "irradiance": data.irradiance})
+        self.environment_stats["seconds"] += time.perf_counter() - t0
+        self._environments[ident] = data
+        while len(self._environments) > self.MAX_ENVIRONMENTS:
+            self._environments.popitem(last=False)
+        return data
+
+    def _brdf_lut(self, size: int) -> np.ndarray:
+        if self._lut is not None and self._lut.shape[0] == size:
+            return self._lut
+        from ..assets.envcache import content_key
+
+        from . import environment as env
+        disk = self._env_disk()
+        key = content_key("brdf-lut", env.PREFILTER_VERSION, (str(size), str(env.LUT_SAMPLES)))
+        stored = disk.load(key) if disk is not None else None
+        lut = stored.get("lut") if stored is not None else None
+        if lut is None or lut.shape != (size, size, 2):
+            self.make_current()
+            self._prefilter_programs = set()
+            try:
+                lut = env.brdf_lut(self.ctx, self._program_for, self.state, size)
+            finally:
+                self.state.reset()
+                for k in self._prefilter_programs:
+                    self.resources.programs.release(k)
+            if disk is not None:
+                disk.store(key, {"lut": lut})
+        self._lut = lut
+        return lut
 
     def _upload_pass_data(self, p: Pass) -> None:
         if p.data is None:
@@ -305,6 +409,15 @@ class Executor:
             elif isinstance(src, SkyboxRef):
                 from ..assets.skybox import load as load_sky
                 texture = res.textures.acquire_skybox(src, lambda s=src: load_sky(self.library, s.form, s.keys))
+                held.append(("textures", src))
+            elif isinstance(src, EnvironmentRef):
+                from .environment import upload
+                texture = res.textures.acquire_made(
+                    src, lambda s=src: upload(self.ctx, self._environment(s.form, s.keys), s.part))
+                held.append(("textures", src))
+            elif isinstance(src, BrdfLutRef):
+                from .environment import upload_lut
+                texture = res.textures.acquire_made(src, lambda s=src: upload_lut(self.ctx, self._brdf_lut(s.size)))
                 held.append(("textures", src))
             else:
                 texture = targets[src.target].texture(src.attachment)

@@ -108,3 +108,46 @@ def upload_mipmaps(texture, pixels: np.ndarray, internal_format: int, srgb: bool
     gl["glTexParameteri"](GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, len(levels))
     gl["glBindTexture"](GL_TEXTURE_2D, 0)
     return True
+
+
+GL_RGBA16F = 0x881A
+GL_HALF_FLOAT = 0x140B
+
+
+def rgba_half(pixels: np.ndarray) -> np.ndarray:
+    """(H, W, 3 or 4) float linear radiance -> (H, W, 4) float16, alpha 1."""
+    rgb = np.asarray(pixels, np.float32)[..., :3]
+    out = np.ones((*rgb.shape[:2], 4), np.float16)
+    out[..., :3] = rgb
+    return out
+
+
+def float_chain(pixels: np.ndarray) -> list[np.ndarray]:
+    """Levels 1.. of a float16 RGBA image (rows as uploaded), box-filtered like :func:`mip_chain`
+    (averaged in float32, stored as float16)."""
+    levels = []
+    cur = pixels.astype(np.float32)
+    while cur.shape[0] > 1 or cur.shape[1] > 1:
+        cur = _halve(_halve(cur, 0), 1)
+        levels.append(np.ascontiguousarray(cur.astype(np.float16)))
+    return levels
+
+
+def upload_levels(target: int, texture_glo: int, images: list[tuple[int, int, np.ndarray]], max_level: int,
+                  bind_target: int = GL_TEXTURE_2D) -> bool:
+    """Upload float16 RGBA ``images`` as (GL face/2D target, level, pixels) into the texture
+    ``texture_glo`` bound at ``bind_target``, and set its max level. False without GL entry points."""
+    gl = _gl()
+    if gl is None:
+        return False
+    gl["glActiveTexture"](GL_TEXTURE0)
+    gl["glBindTexture"](bind_target, texture_glo)
+    gl["glPixelStorei"](GL_UNPACK_ALIGNMENT, 1)
+    for face_target, level, img in images:
+        img = np.ascontiguousarray(img, np.float16)
+        h, w = img.shape[:2]
+        gl["glTexImage2D"](face_target if face_target else target, level, GL_RGBA16F, w, h, 0, GL_RGBA,
+                           GL_HALF_FLOAT, img.ctypes.data_as(ctypes.c_void_p))
+    gl["glTexParameteri"](bind_target, GL_TEXTURE_MAX_LEVEL, max_level)
+    gl["glBindTexture"](bind_target, 0)
+    return True

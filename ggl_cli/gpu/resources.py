@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..errors import RenderFailure
-from ..renderlist import ProgramKey, SkyboxRef, TextureRef
+from ..renderlist import BrdfLutRef, EnvironmentRef, ProgramKey, SkyboxRef, TextureRef
 from . import passdata, shader_source
 from .refcache import IdleLru, RefCache
 
@@ -51,11 +51,12 @@ def _mesh_family(key) -> tuple[str, str] | None:
 
 
 def _texture_family(ref) -> tuple[str, str] | None:
-    if isinstance(ref, SkyboxRef):          # its files together: editing any one is a new version
+    if isinstance(ref, (SkyboxRef, EnvironmentRef)):     # its files together: editing any one is a new version
         fams = [file_family(k) for k in ref.keys]
         if any(f is None for f in fams):
             return None
-        return (f"skybox:{ref.form}:" + "|".join(f[0] for f in fams if f),
+        kind = "skybox" if isinstance(ref, SkyboxRef) else f"environment:{ref.part}"
+        return (f"{kind}:{ref.form}:" + "|".join(f[0] for f in fams if f),
                 "|".join(f[1] for f in fams if f))
     return file_family(ref.key) if isinstance(ref, TextureRef) else None
 
@@ -133,7 +134,12 @@ class MeshManager:
         self.cache.release(key)
 
 
-def _texture_bytes(ref, tex) -> int:          # ref: TextureRef or SkyboxRef
+def _texture_bytes(ref, tex) -> int:          # ref: TextureRef, SkyboxRef, EnvironmentRef or BrdfLutRef
+    if isinstance(ref, EnvironmentRef):       # RGBA16F cubes (the specular one mipmapped)
+        w, h = tex.size
+        return texture_bytes(w, h, ref.part == "specular", components=8) * 6
+    if isinstance(ref, BrdfLutRef):           # RG32F
+        return texture_bytes(*tex.size, False, components=8)
     if isinstance(ref, SkyboxRef):            # mipmapped; a cube has six faces
         w, h = tex.size
         return texture_bytes(w, h, True) * (1 if ref.form == "equirect" else 6)
@@ -176,7 +182,11 @@ class TextureManager:
             return create_sky(self.ctx, data_fn())
         return self.cache.acquire(ref, create)
 
-    def release(self, ref: TextureRef | SkyboxRef) -> None:
+    def acquire_made(self, ref: EnvironmentRef | BrdfLutRef, create):
+        """A texture ``create()`` makes (prefiltered environments, the BRDF LUT), in the same cache."""
+        return self.cache.acquire(ref, create)
+
+    def release(self, ref: TextureRef | SkyboxRef | EnvironmentRef | BrdfLutRef) -> None:
         self.cache.release(ref)
 
 

@@ -18,7 +18,7 @@ import numpy as np
 
 from ..assets.skybox import SkyboxData, gl_face
 from ..errors import AssetError
-from .mipmaps import _gl, mip_chain, upload_mipmaps
+from .mipmaps import GL_TEXTURE_2D, _gl, float_chain, mip_chain, rgba_half, upload_levels, upload_mipmaps
 
 GL_SRGB8_ALPHA8 = 0x8C43
 GL_TEXTURE_CUBE_MAP = 0x8513
@@ -40,10 +40,46 @@ def seamless_per_texture(ctx) -> bool:
     return any(ext in ctx.extensions for ext in PER_TEXTURE_SEAMLESS)
 
 
+def set_cube_sampling(ctx, tex) -> None:
+    """Clamped edges and seamless filtering on a cube texture (moderngl has no call for either)."""
+    gl = _gl()
+    per_texture = seamless_per_texture(ctx)
+    if gl is not None:
+        gl["glActiveTexture"](GL_TEXTURE0)
+        gl["glBindTexture"](GL_TEXTURE_CUBE_MAP, tex.glo)
+        for wrap in (GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R):
+            gl["glTexParameteri"](GL_TEXTURE_CUBE_MAP, wrap, GL_CLAMP_TO_EDGE)
+        if per_texture:
+            gl["glTexParameteri"](GL_TEXTURE_CUBE_MAP, GL_TEXTURE_CUBE_MAP_SEAMLESS, 1)
+        gl["glBindTexture"](GL_TEXTURE_CUBE_MAP, 0)
+    if gl is None or not per_texture:
+        ctx.enable_direct(GL_TEXTURE_CUBE_MAP_SEAMLESS)
+
+
+def create_float_cube(ctx, faces: list[np.ndarray], levels: list[list[np.ndarray]] | None = None):
+    """An RGBA16F cube texture from six GL-ordered float16 RGBA faces (+X -X +Y -Y +Z -Z, first
+    row uploaded first) and their levels 1.. (box-filtered here when not given), trilinear,
+    clamped, seamless. HDR skyboxes and the prefiltered environments (``gpu/environment.py``)."""
+    import moderngl
+    size = int(faces[0].shape[0])
+    tex = ctx.texture_cube((size, size), 4, b"".join(np.ascontiguousarray(f, np.float16).tobytes() for f in faces),
+                           dtype="f2")
+    chains = levels if levels is not None else [float_chain(f) for f in faces]
+    images = [(GL_TEXTURE_CUBE_MAP_POSITIVE_X + i, level, img)
+              for i, chain in enumerate(chains) for level, img in enumerate(chain, start=1)]
+    if not upload_levels(GL_TEXTURE_CUBE_MAP, tex.glo, images, len(chains[0]), GL_TEXTURE_CUBE_MAP):
+        tex.build_mipmaps(0, len(chains[0]))
+    set_cube_sampling(ctx, tex)
+    tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR) if chains[0] else (moderngl.LINEAR, moderngl.LINEAR)
+    return tex
+
+
 def create_cube(ctx, sky: SkyboxData):
     """The cube texture of a cube-form skybox: level 0 from the faces, levels 1.. built on the
-    CPU, trilinear filtering, edges clamped, seamless."""
+    CPU, trilinear filtering, edges clamped, seamless (RGBA16F linear for HDR faces)."""
     import moderngl
+    if sky.hdr:
+        return create_float_cube(ctx, [gl_face(i, rgba_half(f)) for i, f in enumerate(sky.faces)])
     faces = [gl_face(i, f) for i, f in enumerate(sky.faces)]
     size = int(faces[0].shape[0])
     limit = int(ctx.info.get("GL_MAX_CUBE_MAP_TEXTURE_SIZE", 0) or 0)
@@ -88,9 +124,17 @@ def create_equirect(ctx, sky: SkyboxData):
     assert sky.equirect is not None
     pixels = np.ascontiguousarray(sky.equirect)
     h, w = pixels.shape[:2]
-    tex = ctx.texture((w, h), 4, pixels.tobytes(), internal_format=GL_SRGB8_ALPHA8)
-    if not upload_mipmaps(tex, pixels, GL_SRGB8_ALPHA8, True):
-        tex.build_mipmaps()
+    if sky.hdr:                                 # linear radiance, RGBA16F
+        half = rgba_half(pixels)
+        tex = ctx.texture((w, h), 4, half.tobytes(), dtype="f2")
+        chain = float_chain(half)
+        if not upload_levels(GL_TEXTURE_2D, tex.glo, [(0, i, img) for i, img in enumerate(chain, start=1)],
+                             len(chain)):
+            tex.build_mipmaps()
+    else:
+        tex = ctx.texture((w, h), 4, pixels.tobytes(), internal_format=GL_SRGB8_ALPHA8)
+        if not upload_mipmaps(tex, pixels, GL_SRGB8_ALPHA8, True):
+            tex.build_mipmaps()
     tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
     tex.repeat_x = True                         # u wraps around at the back (+Z)
     tex.repeat_y = False                        # v stops at the poles

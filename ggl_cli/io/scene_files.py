@@ -20,12 +20,15 @@ from typing import Any
 from .paths import resolve_relative
 
 Loc = tuple
+#: Material keys naming image files (CONTRACT.md): the base colour texture and the pbr maps.
+MATERIAL_TEXTURE_KEYS = ("texture", "metallic_roughness_texture", "normal_texture", "occlusion_texture",
+                         "emissive_texture")
 
 
 @dataclass(frozen=True)
 class SceneFile:
     path: Path          # resolved against the scene's folder (not made absolute)
-    kind: str           # "mesh" | "texture" | "skybox" | "image" (an overlay sprite) | "font"
+    kind: str           # "mesh" | "texture" | "skybox" | "environment" | "image" (an overlay sprite) | "font"
     loc: Loc            # where the scene names it, e.g. ("objects", 2, "mesh")
     written: str        # the value as the scene writes it
 
@@ -74,10 +77,15 @@ def declared_files(scene: Any, base_dir: Path) -> list[SceneFile]:
     mats = _get(scene, "materials")
     if isinstance(mats, dict):
         for name, mat in mats.items():
-            tex = _get(mat, "texture")
-            if isinstance(tex, str) and tex.strip() and not tex.startswith("target:"):   # an offscreen view
-                out.append(SceneFile(resolve_relative(base_dir, tex), "texture", ("materials", name, "texture"), tex))
+            for key in MATERIAL_TEXTURE_KEYS:
+                tex = _get(mat, key)
+                if isinstance(tex, str) and tex.strip() and not (key == "texture" and tex.startswith("target:")):
+                    out.append(SceneFile(resolve_relative(base_dir, tex), "texture", ("materials", name, key), tex))
     out.extend(_skybox_files(_get(scene, "skybox"), base_dir))
+    env = _get(scene, "environment")
+    source = _get(env, "source") if env is not None else None
+    if isinstance(source, str) and source.strip() and source != "skybox":
+        out.append(SceneFile(resolve_relative(base_dir, source), "environment", ("environment", "source"), source))
     for obj, loc in _objects(_get(scene, "objects"), ("objects",)):
         mesh = _get(obj, "mesh")
         if isinstance(mesh, str) and mesh.strip() and is_mesh_path(mesh):

@@ -90,6 +90,11 @@ class Output(Strict):
     samples: Literal[1, 2, 4, 8, 16] = 4
     background: Color = (0.0, 0.0, 0.0)
     color_space: Literal["srgb", "linear"] = "srgb"
+    tone_mapping: Literal["none", "pbr_neutral", "aces", "agx"] = Field("none", description=(
+        "after MSAA resolve, before encoding: none (clamp), pbr_neutral (Khronos PBR Neutral), "
+        "aces (Stephen Hill's fit), agx (Blender's AgX as three.js implements it)"))
+    exposure: float = Field(0.0, ge=-24, le=24, allow_inf_nan=False, description=(
+        "stops: the linear colour is multiplied by 2^exposure before tone mapping"))
 
 
 class OrbitRig(Strict):
@@ -273,14 +278,36 @@ class Material(Strict):
         "0..1; below 1 (or a texture with alpha below 1) makes the material transparent"))
     alpha_cutoff: float | None = Field(None, ge=0, le=1, allow_inf_nan=False, description=(
         "discard fragments whose alpha is below this and draw the rest as opaque"))
+    # CONTRACT.md "Physically based shading": read by `shading: pbr` surfaces
+    base_color: Color | None = Field(None, description="linear base colour of pbr shading; default: diffuse")
+    metallic: float = Field(0.0, ge=0, le=1, allow_inf_nan=False, description="0..1: dielectric to metal")
+    roughness: float = Field(0.5, ge=0, le=1, allow_inf_nan=False, description=(
+        "0..1, perceptual (alpha = roughness^2), clamped to at least 0.045"))
+    metallic_roughness_texture: str | None = Field(None, description=(
+        "linear image: G multiplies roughness, B multiplies metallic"))
+    normal_texture: str | None = Field(None, description="tangent-space normal map (linear)")
+    normal_scale: float = Field(1.0, ge=-100, le=100, allow_inf_nan=False, description=(
+        "scales the normal map's x and y"))
+    occlusion_texture: str | None = Field(None, description="ambient occlusion in the R channel (linear)")
+    occlusion_strength: float = Field(1.0, ge=0, le=1, allow_inf_nan=False, description=(
+        "occlusion = 1 + strength * (ao - 1)"))
+    emissive_texture: str | None = Field(None, description="sRGB image multiplying emissive")
+    emissive_strength: float = Field(1.0, ge=0, le=1e6, allow_inf_nan=False, description=(
+        "multiplies emissive (values above 1 are allowed)"))
 
     @property
     def ambient_color(self) -> tuple[float, float, float]:
         return self.ambient if self.ambient is not None else self.diffuse
 
+    @property
+    def base(self) -> tuple[float, float, float]:
+        """The pbr base colour: ``base_color``, else ``diffuse``."""
+        return self.base_color if self.base_color is not None else self.diffuse
 
-Shading = Literal["blinn", "phong", "blinn_vertex", "phong_vertex", "unlit"]
-SHADINGS = ("blinn", "phong", "blinn_vertex", "phong_vertex", "unlit")
+
+
+Shading = Literal["blinn", "phong", "blinn_vertex", "phong_vertex", "unlit", "pbr"]
+SHADINGS = ("blinn", "phong", "blinn_vertex", "phong_vertex", "unlit", "pbr")
 
 
 class Ground(Strict):
@@ -377,6 +404,28 @@ class Skybox(Strict):
     @property
     def form(self) -> str:
         return next(f for f in SKYBOX_FORMS if getattr(self, f) is not None)
+
+
+class Environment(Strict):
+    """Light from all around (CONTRACT.md "Physically based shading"): the scene's skybox or an
+    equirectangular image (.hdr / .exr linear radiance, .png / .jpg sRGB)."""
+
+    source: str = Field("skybox", description="skybox (the scene's sky, any form) or an image path")
+    intensity: NonNeg = Field(1.0, description="multiplies the environment's radiance")
+    rotation: Finite = Field(0.0, description=(
+        "degrees about +Y (with source: skybox, the sky's own rotation is used)"))
+    background: bool = Field(False, description="also draw the image as the sky where there is no skybox")
+
+    @field_validator("source")
+    @classmethod
+    def _source(cls, v: str) -> str:
+        if not v.strip():
+            raise ValueError("source must be 'skybox' or an image path")
+        return v
+
+    @property
+    def from_skybox(self) -> bool:
+        return self.source == "skybox"
 
 
 class Fog(Strict):
@@ -696,6 +745,7 @@ class Scene(Strict):
     ground: Ground | None = None
     skybox: Skybox | None = None
     fog: Fog | None = None
+    environment: Environment | None = None
     objects: list[SceneObject] = []
     particles: list[Particles] | None = None
     animation: Animation | None = None

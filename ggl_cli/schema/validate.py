@@ -95,6 +95,13 @@ def _semantic_diagnostics(scene: m.Scene, marks: Marks, path: Path) -> list[Diag
                 add(f.loc, f"unsupported mesh file type '{suffix or f.written}': supported are "
                     + ", ".join(MESH_EXTENSIONS))
                 continue
+        if f.kind in ("skybox", "environment"):
+            from ..assets.registry_names import ENVIRONMENT_EXTENSIONS
+            suffix = f.path.suffix.lower()
+            if suffix not in ENVIRONMENT_EXTENSIONS:
+                add(_written_face(f.loc, marks), f"unsupported {f.kind} image type '{suffix or f.written}': "
+                    "supported are " + ", ".join(ENVIRONMENT_EXTENSIONS))
+                continue
         from ..assets.files import asset_path_problem
         problem = asset_path_problem(f.path, f.kind)
         if problem:
@@ -102,6 +109,10 @@ def _semantic_diagnostics(scene: m.Scene, marks: Marks, path: Path) -> list[Diag
 
     if scene.ground is not None:
         check_material(scene.ground.material, ("ground", "material"))
+    env = scene.environment
+    if env is not None and env.from_skybox and scene.skybox is None:
+        add(("environment", "source"), "environment source 'skybox' needs a skybox: add a 'skybox:' section "
+            "or give an image path (.hdr, .exr, .png, .jpg)")
 
     names: dict[str, Loc] = {}
     for obj, loc in m.iter_objects(scene.objects):

@@ -1,4 +1,5 @@
-// Lighting of CONTRACT.md: ambient, directional, point and spot lights; Blinn or Phong specular.
+// Lighting of CONTRACT.md: ambient, directional, point and spot lights; Blinn or Phong specular;
+// with ENV_DIFFUSE the environment's diffuse term Md * E(N) (include/env.glsl).
 // Needs include/pass.glsl (the lights and the eye) and one of SPECULAR_BLINN / SPECULAR_PHONG defined.
 // RECEIVE_SHADOWS (the number of shadow maps): a light with a map (u_light_shadow[i] >= 0) adds
 // its diffuse and specular times its shadow visibility (include/shadow.glsl; in shadow: its
@@ -9,6 +10,10 @@
 #endif
 #if defined(RECEIVE_SHADOWS) && defined(PER_VERTEX)
 vec3 g_shadowed[RECEIVE_SHADOWS];
+#endif
+
+#ifdef ENV_DIFFUSE
+#include "include/env.glsl"
 #endif
 
 uniform vec3 u_mat_specular;
@@ -25,6 +30,9 @@ float specular_power(float x) {
 vec3 shade(vec3 P, vec3 N, vec3 Ma, vec3 Md) {
     vec3 V = normalize(u_eye - P);
     vec3 total = u_ambient * Ma;
+#ifdef ENV_DIFFUSE
+    total += Md * env_irradiance(N);         // the environment's diffuse term Md * E(N)
+#endif
 #if defined(RECEIVE_SHADOWS) && defined(PER_VERTEX)
     for (int s = 0; s < RECEIVE_SHADOWS; ++s) g_shadowed[s] = vec3(0.0);
 #elif defined(RECEIVE_SHADOWS)
