@@ -243,6 +243,44 @@ def torus_knot_obj(p: int = 2, q: int = 3, segments: int = 240, sides: int = 16,
     return "\n".join(lines) + "\n"
 
 
+def studio_hdr(width: int = 1024, supersample: int = 3) -> np.ndarray:
+    """A procedural photo studio as an equirect of linear radiance (CONTRACT.md's equirect
+    mapping: u = 0.5 + atan2(x, -z) / 2pi, v = 0.5 - asin(y) / pi): a dim grey dome, darker
+    toward the floor, with four bright softboxes: a key light front-left, a weaker fill
+    front-right, a rim light behind and a long strip overhead. (height, width, 3) float32."""
+    h = width // 2
+    n = supersample
+    v, u = np.mgrid[0:h * n, 0:width * n]
+    u = (u + 0.5) / (width * n)
+    v = (v + 0.5) / (h * n)
+    lon = (u - 0.5) * 2 * np.pi
+    lat = (0.5 - v) * np.pi
+    d = np.stack([np.cos(lat) * np.sin(lon), np.sin(lat), -np.cos(lat) * np.cos(lon)], -1)
+    up = d[..., 1]
+    dome = 0.06 + 0.05 * np.clip(up, 0, 1)
+    img = np.where(up[..., None] < 0, np.array([0.025, 0.024, 0.022]) * (1 + up[..., None]) + 0.01,
+                   dome[..., None] * np.array([1.0, 0.98, 0.95]))
+
+    def softbox(centre, width_deg, height_deg, radiance):
+        c = np.asarray(centre, float)
+        c /= np.linalg.norm(c)
+        right = np.cross(c, [0.0, 1.0, 0.0])
+        right /= np.linalg.norm(right) if np.linalg.norm(right) > 0 else 1.0
+        upv = np.cross(right, c)
+        facing = d @ c
+        x = np.degrees(np.arctan2(d @ right, facing))
+        y = np.degrees(np.arctan2(d @ upv, facing))
+        inside = (facing > 0) & (np.abs(x) < width_deg / 2) & (np.abs(y) < height_deg / 2)
+        return inside[..., None] * np.asarray(radiance, float)
+
+    img = img + softbox((-1.0, 0.6, -1.0), 34, 24, (9.0, 8.6, 8.0))        # key, front-left
+    img = img + softbox((1.2, 0.3, -0.8), 30, 30, (2.0, 2.1, 2.3))        # fill, front-right
+    img = img + softbox((0.3, 0.5, 1.0), 20, 36, (6.0, 6.0, 6.0))          # rim, behind
+    img = img + softbox((0.0, 1.0, 0.001), 12, 70, (3.0, 3.0, 3.0))        # strip overhead
+    img = img.reshape(h, n, width, n, 3).mean(axis=(1, 3))
+    return img.astype(np.float32)
+
+
 def main() -> None:
     tex = ROOT / "textures"
     tex.mkdir(exist_ok=True)
@@ -255,6 +293,11 @@ def main() -> None:
     (meshes / "torus_knot.obj").write_text(torus_knot_obj(), encoding="utf-8")
     write_skybox(tex / "skybox", "sky", sky_faces())
     write_skybox(tex / "skybox", "labels", label_faces())
+    import sys
+    sys.path.insert(0, str(ROOT.parent))
+    from ggl_cli.assets.hdr import write_hdr
+    (ROOT / "hdr").mkdir(exist_ok=True)
+    write_hdr(ROOT / "hdr" / "studio.hdr", studio_hdr())
     print("wrote", ", ".join(sorted(str(p.relative_to(ROOT)) for p in ROOT.rglob("*.*") if p.suffix != ".py")))
 
 

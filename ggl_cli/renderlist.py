@@ -201,6 +201,8 @@ class MaterialParams:
     occlusion_strength: float = 1.0
     emissive_texture: TextureRef | None = None    # sRGB
     emissive_strength: float = 1.0
+    roughness_texture: TextureRef | None = None   # MTL map_Pr: R multiplies roughness (linear)
+    metallic_texture: TextureRef | None = None    # MTL map_Pm: R multiplies metallic (linear)
 
     @property
     def transparent(self) -> bool:

@@ -46,6 +46,12 @@ uniform float u_occlusion_strength;
 #ifdef HAS_EMISSIVE_MAP
 uniform sampler2D u_emissive_map;   // sRGB
 #endif
+#ifdef HAS_ROUGHNESS_MAP
+uniform sampler2D u_roughness_map;  // MTL map_Pr, linear: R multiplies roughness
+#endif
+#ifdef HAS_METALLIC_MAP
+uniform sampler2D u_metallic_map;   // MTL map_Pm, linear: R multiplies metallic
+#endif
 #elif !defined(PER_VERTEX) && !defined(UNLIT)
 #include "include/lighting.glsl"
 #endif
@@ -76,11 +82,12 @@ void main() {
 #if defined(PBR)
     vec3 N = normalize(v_normal);
 #ifdef HAS_NORMAL_MAP
-    // MikkTSpace: bitangent = w * cross(normal, tangent) from the interpolated (unnormalised)
-    // vectors; the map's (x, y) scaled by normal_scale. Back faces flip all three.
-    vec3 T = v_tangent.xyz;
-    vec3 B = v_tangent.w * cross(v_normal, T);
-    vec3 Ng = v_normal;
+    // MikkTSpace: bitangent = w * cross(normal, tangent); the world vectors are normalised per
+    // pixel (a scaled model matrix stretches them), as the glTF Sample Viewer does; the map's
+    // (x, y) scaled by normal_scale. Back faces flip all three.
+    vec3 Ng = normalize(v_normal);
+    vec3 T = normalize(v_tangent.xyz - Ng * dot(Ng, v_tangent.xyz));
+    vec3 B = v_tangent.w * cross(Ng, T);
     if (!gl_FrontFacing) { T = -T; B = -B; Ng = -Ng; }
     vec3 tn = texture(u_normal_map, v_uv).rgb * 2.0 - 1.0;
     tn.xy *= u_normal_scale;
@@ -92,9 +99,16 @@ void main() {
     float metallic = u_metallic;
 #ifdef HAS_MR_MAP
     vec4 mr = texture(u_mr_map, v_uv);
-    roughness = clamp(roughness * mr.g, 0.045, 1.0);
+    roughness *= mr.g;
     metallic *= mr.b;
 #endif
+#ifdef HAS_ROUGHNESS_MAP
+    roughness *= texture(u_roughness_map, v_uv).r;
+#endif
+#ifdef HAS_METALLIC_MAP
+    metallic *= texture(u_metallic_map, v_uv).r;
+#endif
+    roughness = clamp(roughness, 0.045, 1.0);
     float occlusion = 1.0;
 #ifdef HAS_OCCLUSION_MAP
     occlusion = 1.0 + u_occlusion_strength * (texture(u_occlusion_map, v_uv).r - 1.0);

@@ -55,7 +55,8 @@ class EnvironmentDiskCache:
             self.misses += 1
             return None
         except Exception:
-            return self._damaged(path)
+            self._damaged(path)
+            return None
         try:
             if header.get("format") != FORMAT or header.get("key") != key:
                 raise ValueError("entry does not match its key")
@@ -65,11 +66,13 @@ class EnvironmentDiskCache:
                 shape = tuple(int(x) for x in d["shape"])
                 offset = int(d["offset"])
                 count = math.prod(shape)
-                if any(x < 0 for x in shape) or offset % ALIGN or offset + count * np.dtype(dtype).itemsize > header["size"]:
+                end = offset + count * np.dtype(dtype).itemsize
+                if any(x < 0 for x in shape) or offset % ALIGN or end > header["size"]:
                     raise ValueError(f"bad array {name}")
                 out[name] = np.frombuffer(buf, dtype, count=count, offset=offset).reshape(shape).copy()
         except Exception:
-            return self._damaged(path)
+            self._damaged(path)
+            return None
         finally:
             if hasattr(buf, "close"):
                 buf.close()

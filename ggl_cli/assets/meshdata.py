@@ -24,6 +24,12 @@ class MtlMaterial:
     texture_offset: tuple[float, float] = (0.0, 0.0)  # map_Kd -o
     texture_clamp: bool = False                        # map_Kd -clamp on
     alpha_texture: str | None = None    # map_d, absolute path
+    roughness: float | None = None      # Pr (PBR extension), 0..1
+    metallic: float | None = None       # Pm
+    roughness_texture: str | None = None    # map_Pr, absolute path (linear, grey)
+    metallic_texture: str | None = None     # map_Pm
+    normal_texture: str | None = None       # norm: tangent-space normal map
+    emissive_texture: str | None = None     # map_Ke (sRGB)
 
 
 @dataclass(frozen=True)

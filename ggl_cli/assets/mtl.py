@@ -4,8 +4,9 @@ Owns the ``mtllib`` file-name rules (several names on one line, ``\\ `` escaped 
 with plain spaces when that file exists, ``.\\`` Windows separators) and the MTL keys the
 renderer uses: ``Ka Kd Ks Ke Ns d Tr illum map_Kd map_d`` with texture options ``-s -o -clamp``
 kept and the other options (``-bm -blendu -blendv -boost -mm -t -texres -imfchan -type
--colorspace``) parsed and skipped. Unknown keys (PBR extensions, ``Ni``, ``Tf``, ``map_bump``...)
-are ignored silently.
+-colorspace``) parsed and skipped, and the PBR extension's ``Pr Pm map_Pr map_Pm norm map_Ke``
+(``shading: pbr``: roughness, metallic, their maps, the tangent-space normal map, the emissive
+map). Unknown keys (``Ni``, ``Tf``, ``map_bump``...) are ignored silently.
 
 Missing things degrade visibly and warn (``Warnings.warn``, an error under strict): a missing
 texture leaves ``texture=None`` so the material colour shows. A broken MTL (bad numbers, binary
@@ -202,12 +203,17 @@ def parse_mtl(path: Path, raw: bytes, warnings: Warnings) -> dict[str, MtlMateri
             cur["tr"] = _number(path, no, key, args)
         elif lkey == "illum":
             cur["illum"] = int(_number(path, no, key, args))
-        elif lkey in ("map_kd", "map_d"):
+        elif lkey in ("pr", "pm"):
+            v = _number(path, no, key, args)
+            if not 0.0 <= v <= 1.0:
+                raise AssetError.at(path, f"{key}: {v:g} is outside 0..1", line=no)
+            cur[lkey] = v
+        elif lkey in _TEXTURE_FIELDS:
             opts, name = _texture_args(path, no, key, args)
             if not name:
                 raise AssetError.at(path, f"{key} names no texture file", line=no)
             found = _find(base, name)
-            field = "texture" if lkey == "map_kd" else "alpha_texture"
+            field = _TEXTURE_FIELDS[lkey]
             if found is None:
                 warnings.warn(path, f"texture '{name}' ({key} of material '{cur['name']}') "
                                     "not found; using the material colour", no)
@@ -226,9 +232,12 @@ def parse_mtl(path: Path, raw: bytes, warnings: Warnings) -> dict[str, MtlMateri
     return mats
 
 
-#: MTL keys copied as they are into MtlMaterial fields.
+#: MTL keys copied as they are into MtlMaterial fields (Pr, Pm: the PBR extension's roughness, metallic).
 _MTL_FIELDS = {"ka": "ambient", "kd": "diffuse", "ks": "specular", "ke": "emissive", "ns": "shininess",
-               "illum": "illum"}
+               "illum": "illum", "pr": "roughness", "pm": "metallic"}
+#: Texture keys -> MtlMaterial fields (map_Pr, map_Pm, norm: the PBR extension's maps).
+_TEXTURE_FIELDS = {"map_kd": "texture", "map_d": "alpha_texture", "map_pr": "roughness_texture",
+                   "map_pm": "metallic_texture", "norm": "normal_texture", "map_ke": "emissive_texture"}
 
 
 def _make(c: dict) -> MtlMaterial:
@@ -243,6 +252,8 @@ def _make(c: dict) -> MtlMaterial:
     kw.update({field: c[key] for key, field in _MTL_FIELDS.items() if key in c})
     m = MtlMaterial(**kw)
     return replace(m, texture=c.get("texture"), alpha_texture=c.get("alpha_texture"),
+                   roughness_texture=c.get("roughness_texture"), metallic_texture=c.get("metallic_texture"),
+                   normal_texture=c.get("normal_texture"), emissive_texture=c.get("emissive_texture"),
                    texture_scale=opts.get("s", m.texture_scale),
                    texture_offset=opts.get("o", m.texture_offset),
                    texture_clamp=opts.get("clamp", m.texture_clamp))

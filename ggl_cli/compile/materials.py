@@ -48,6 +48,7 @@ def target_name(name: str) -> str:
 #: environment's specular and irradiance cubes and the BRDF LUT (shadow maps use 4..7).
 TEXTURE_SLOT, ALPHA_MAP_SLOT, MR_SLOT, NORMAL_SLOT = 0, 1, 2, 3
 OCCLUSION_SLOT, EMISSIVE_SLOT, ENV_SPECULAR_SLOT, ENV_IRRADIANCE_SLOT, BRDF_LUT_SLOT = 8, 9, 10, 11, 12
+ROUGHNESS_SLOT, METALLIC_SLOT = 13, 14          # MTL map_Pr, map_Pm
 #: ``u_alpha_weights`` by ``MaterialParams.alpha_channel``: alpha = dot(texel, weights).
 ALPHA_WEIGHTS = {"a": (0.0, 0.0, 0.0, 1.0), "luma": (0.2126, 0.7152, 0.0722, 0.0)}
 AlphaChannel = Literal["a", "luma"]
@@ -58,7 +59,9 @@ MIN_ROUGHNESS = 0.045
 PBR_MAPS = (("metallic_roughness_texture", "HAS_MR_MAP", "u_mr_map", MR_SLOT),
             ("normal_texture", "HAS_NORMAL_MAP", "u_normal_map", NORMAL_SLOT),
             ("occlusion_texture", "HAS_OCCLUSION_MAP", "u_occlusion_map", OCCLUSION_SLOT),
-            ("emissive_texture", "HAS_EMISSIVE_MAP", "u_emissive_map", EMISSIVE_SLOT))
+            ("emissive_texture", "HAS_EMISSIVE_MAP", "u_emissive_map", EMISSIVE_SLOT),
+            ("roughness_texture", "HAS_ROUGHNESS_MAP", "u_roughness_map", ROUGHNESS_SLOT),
+            ("metallic_texture", "HAS_METALLIC_MAP", "u_metallic_map", METALLIC_SLOT))
 
 
 @dataclass(frozen=True)
@@ -251,10 +254,20 @@ def _params_from_mtl(mtl, library: AssetLibrary) -> MaterialParams:
     tex = None
     if mtl.texture:
         tex = TextureRef(key=library.image_key(Path(mtl.texture)), clamp=bool(mtl.texture_clamp))
+
+    def linear(path: str | None, srgb: bool = False) -> TextureRef | None:
+        return None if not path else TextureRef(key=library.image_key(Path(path)), srgb=srgb)
     params = MaterialParams(ambient=tuple(mtl.ambient if mtl.ambient is not None else mtl.diffuse),
                             diffuse=tuple(mtl.diffuse), specular=tuple(mtl.specular),
                             shininess=float(mtl.shininess), emissive=tuple(mtl.emissive), texture=tex,
-                            uv_scale=tuple(mtl.texture_scale), uv_offset=tuple(mtl.texture_offset))
+                            uv_scale=tuple(mtl.texture_scale), uv_offset=tuple(mtl.texture_offset),
+                            base=tuple(mtl.diffuse),
+                            metallic=float(mtl.metallic if mtl.metallic is not None else 0.0),
+                            roughness=float(mtl.roughness if mtl.roughness is not None else 0.5),
+                            roughness_texture=linear(mtl.roughness_texture),
+                            metallic_texture=linear(mtl.metallic_texture),
+                            normal_texture=linear(mtl.normal_texture),
+                            emissive_texture=linear(mtl.emissive_texture, srgb=True))
     return _with_alpha(params, library, float(mtl.opacity), None, mtl.alpha_texture)
 
 

@@ -16,8 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..assets.library import AssetLibrary
-from ..assets.library import TANGENTS_PREFIX
+from ..assets.library import TANGENTS_PREFIX, AssetLibrary
 from ..renderlist import MESH_LAYOUT, MESH_LAYOUT_COLORS, TANGENT_ATTRIBUTE, MeshRef, RenderState, VertexLayout
 from ..schema import models as m
 from ..schema.validate import ParsedScene

@@ -27,13 +27,31 @@ MAIN = "main"
 OUTPUT = "output"
 
 
-def encode_program(samples: int, color_space: str) -> ProgramKey:
+#: ``output.tone_mapping`` -> the encode pass's ``TONEMAP`` define (none: no define, a clamp).
+TONE_MAPPING = {"pbr_neutral": 1, "aces": 2, "agx": 3}
+
+
+def encode_program(samples: int, color_space: str, tone_mapping: str = "none", exposure: float = 0.0) -> ProgramKey:
+    """The output pass: MSAA resolve, exposure and tone mapping (CONTRACT.md), encoding. The
+    defaults add no defines, so scenes without those keys keep their program (and bytes)."""
     defines: list[tuple[str, str]] = []
     if samples > 1:
         defines.append(("SAMPLES", str(samples)))
     if color_space == "srgb":
         defines.append(("SRGB", "1"))
+    if exposure != 0.0:
+        defines.append(("EXPOSURE", "1"))
+    if tone_mapping in TONE_MAPPING:
+        defines.append(("TONEMAP", str(TONE_MAPPING[tone_mapping])))
     return ProgramKey("encode", tuple(defines))
+
+
+def encode_item(name: str, source: str, out) -> DrawItem:
+    """The full-screen item encoding ``source`` (a linear colour target) for ``out`` (an
+    ``Output``: samples, colour space, tone mapping, exposure)."""
+    uniforms: tuple = (("u_exposure_scale", float(2.0 ** out.exposure)),) if out.exposure != 0.0 else ()
+    return fullscreen_item(name, encode_program(out.samples, out.color_space, out.tone_mapping, out.exposure),
+                           textures=(TextureBinding(0, "u_source", TargetRef(source)),), uniforms=uniforms)
 
 
 def scene_pass(b: FrameBuilder, items: list[DrawItem], name: str, target: str) -> Pass:
@@ -60,8 +78,7 @@ def build(b: FrameBuilder, items: list[DrawItem], culled: tuple) -> RenderList:
                Target(OUTPUT, TargetDesc(out.width, out.height, color="rgba8", depth=None))]
     main = scene_pass(b, items, "main", MAIN)
     encode = Pass(name="output", target=OUTPUT, reads=(MAIN,),
-                  items=(fullscreen_item("output", encode_program(out.samples, out.color_space),
-                                         textures=(TextureBinding(0, "u_source", TargetRef(MAIN)),)),))
+                  items=(encode_item("output", MAIN, out),))
     drawn = [it for p in (*b.passes_before, main, *b.passes_after) for it in p.items]
     meshes = {it.mesh.key for it in drawn if it.mesh is not None} | b.meshes
     textures = {k for it in drawn for t in it.textures for k in image_keys(t.source)}

@@ -42,7 +42,7 @@ from ..schema import models as m
 from .builder import FrameBuilder
 from .evaluate import Instant
 from .materials import target_name
-from .output import OUTPUT, encode_program, scene_pass
+from .output import OUTPUT, encode_item, encode_program, scene_pass
 from .overlay import encode_color
 
 TARGET_PREFIX = "target:"     # the resolved image of target T is "target:T"; its own passes "view:T...."
@@ -195,8 +195,7 @@ def produce(b: FrameBuilder, items: list[DrawItem], compile_view: CompileView) -
         b.targets.append(Target(encoded, TargetDesc(w, h, color="rgba8", depth=None)))
         b.passes_after.append(Pass(
             name=f"{prefix}.encode", target=encoded, reads=(main,),
-            items=(fullscreen_item(prefix, encode_program(out.samples, out.color_space),
-                                   textures=(TextureBinding(0, "u_source", TargetRef(main)),)),)))
+            items=(encode_item(prefix, main, out),)))      # tone mapped and exposed like the frame
         gl_y = out.height - y - h                  # the rect from the bottom-left (GL)
         if inset.border is not None:
             bw = inset.border.width

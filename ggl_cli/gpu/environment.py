@@ -25,6 +25,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -42,7 +43,7 @@ SPECULAR_SAMPLES = 192
 IRRADIANCE_SIZE = 32
 IRRADIANCE_SOURCE = 16
 LUT_SIZE = 128
-LUT_SAMPLES = 1024
+LUT_SAMPLES = 4096
 FULLSCREEN = RenderState(depth_test=False, depth_write=False, cull="none")
 #: Part of every cache key: bump when anything above or the shaders' maths changes.
 PREFILTER_VERSION = 1
@@ -74,7 +75,7 @@ def source_radiance(library, form: str, keys) -> tuple[str, list[np.ndarray]]:
 
 
 def _pow2_floor(n: float) -> int:
-    return 1 << max(0, int(math.floor(math.log2(max(1.0, n)))))
+    return 1 << max(0, math.floor(math.log2(max(1.0, n))))
 
 
 def base_size(kind: str, arrays: list[np.ndarray]) -> int:
@@ -85,7 +86,7 @@ def base_size(kind: str, arrays: list[np.ndarray]) -> int:
 class _Runner:
     """Full-screen draws into a float target of one size, read back as float32 (rows as uploaded)."""
 
-    def __init__(self, ctx, program: Callable[[ProgramKey], object], state):
+    def __init__(self, ctx, program: Callable[[ProgramKey], Any], state):
         self.ctx = ctx
         self.program = program
         self.state = state            # the executor's StateApplier: the one place GL state is set
@@ -184,7 +185,7 @@ def irradiance(base: np.ndarray, size: int = IRRADIANCE_SIZE, source: int = IRRA
     return out.reshape(6, size, size, 4)
 
 
-def prefilter(ctx, program: Callable[[ProgramKey], object], state, kind: str, arrays: list[np.ndarray]
+def prefilter(ctx, program: Callable[[ProgramKey], Any], state, kind: str, arrays: list[np.ndarray]
               ) -> PrefilteredEnvironment:
     """The specular and irradiance cubes of an environment given as :func:`source_radiance`."""
     from .skybox_textures import create_float_cube
@@ -220,7 +221,7 @@ def prefilter(ctx, program: Callable[[ProgramKey], object], state, kind: str, ar
         runner.release()
 
 
-def brdf_lut(ctx, program: Callable[[ProgramKey], object], state, size: int = LUT_SIZE) -> np.ndarray:
+def brdf_lut(ctx, program: Callable[[ProgramKey], Any], state, size: int = LUT_SIZE) -> np.ndarray:
     """(size, size, 2) float32: (A, B) at N.V = (i + 0.5) / size along a row and roughness =
     (j + 0.5) / size down the rows (row j first)."""
     runner = _Runner(ctx, program, state)

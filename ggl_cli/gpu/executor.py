@@ -331,7 +331,6 @@ class Executor:
         if self._lut is not None and self._lut.shape[0] == size:
             return self._lut
         from ..assets.envcache import content_key
-
         from . import environment as env
         disk = self._env_disk()
         key = content_key("brdf-lut", env.PREFILTER_VERSION, (str(size), str(env.LUT_SAMPLES)))

@@ -139,7 +139,7 @@ def _texture_bytes(ref, tex) -> int:          # ref: TextureRef, SkyboxRef, Envi
         w, h = tex.size
         return texture_bytes(w, h, ref.part == "specular", components=8) * 6
     if isinstance(ref, BrdfLutRef):           # RG32F
-        return texture_bytes(*tex.size, False, components=8)
+        return texture_bytes(tex.size[0], tex.size[1], False, components=8)
     if isinstance(ref, SkyboxRef):            # mipmapped; a cube has six faces
         w, h = tex.size
         return texture_bytes(w, h, True) * (1 if ref.form == "equirect" else 6)

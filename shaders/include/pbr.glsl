@@ -49,10 +49,14 @@ vec3 pbr_ggx_fresnel(vec2 ab, float NoV, float roughness, vec3 F0) {
     vec3 Fr = max(vec3(1.0 - roughness), F0) - F0;
     vec3 k_S = F0 + Fr * pow(1.0 - NoV, 5.0);
     vec3 FssEss = k_S * ab.x + ab.y;
+#ifdef PBR_SINGLE_SCATTERING            // tests only: without the energy compensation (fails the furnace)
+    return FssEss;
+#else
     float Ems = 1.0 - (ab.x + ab.y);
     vec3 F_avg = F0 + (1.0 - F0) / 21.0;
     vec3 FmsEms = Ems * FssEss * F_avg / (1.0 - F_avg * Ems);
     return FssEss + FmsEms;
+#endif
 }
 
 // The light from all around: ambient lights as a uniform environment, and the environment.
