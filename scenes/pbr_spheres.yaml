@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/scene.schema.json
 # Material grid, like the Khronos MetalRoughSpheres: metallic grows upward (0 to 1), roughness
 # to the right (0 to 1); shading: pbr under the procedural studio (assets/hdr/studio.hdr, made by
 # assets/make_assets.py), drawn as the background too, tone mapped with Khronos PBR Neutral.

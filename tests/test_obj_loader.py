@@ -412,6 +412,8 @@ def _mtl_scene(tmp_path, mtl_text: str, obj_extra: str = "usemtl m\n"):
 def test_mtl_values_and_texture_options(tmp_path):
     write(tmp_path, "tex.png", b"png")
     write(tmp_path, "alpha.png", b"png")
+    write(tmp_path, "rough.png", b"png")
+    write(tmp_path, "n.png", b"png")
     path = _mtl_scene(tmp_path, (
         "# comment\nnewmtl m\nKa 0.1 0.2 0.3\nKd 0.4 0.5 0.6 # inline\nKs 1 1 1\nNs 77\n"
         "Ke 0.5 0 0\nd 0.8\nillum 1\n"
@@ -426,7 +428,10 @@ def test_mtl_values_and_texture_options(tmp_path):
     assert m.texture == str((tmp_path / "tex.png").resolve())
     assert m.alpha_texture == str((tmp_path / "alpha.png").resolve())
     assert m.texture_scale == (2, 3) and m.texture_offset == (0.5, 0.25) and m.texture_clamp
-    assert w.items == []                      # PBR keys and unused maps: silently ignored
+    assert m.roughness == 0.5 and m.metallic == 0.1          # the PBR extension (shading: pbr)
+    assert m.roughness_texture == str((tmp_path / "rough.png").resolve())
+    assert m.normal_texture == str((tmp_path / "n.png").resolve())
+    assert w.items == []                      # aniso, Ni, Tf: silently ignored
 
 
 @pytest.mark.parametrize("lines,opacity", [

@@ -3,13 +3,13 @@
 Owns the tangent frame a tangent-space normal map is decoded in (``lit.frag``:
 ``N = normalize(x * T + y * B + z * Ng)`` with ``B = w * cross(Ng, T)``), computed the way
 MikkTSpace computes it, so maps baked by Blender, Substance or xNormal (all MikkTSpace) come out
-as baked. Pure numpy, vectorised over triangles and corners: about 10 ms for 50k triangles.
+as baked. Pure numpy, vectorised over triangles and corners: about 30 ms for 50k triangles.
 
 Which way the frame points, given how this project stores uvs and uploads images:
 
 * uvs are used as stored (OBJ ``vt`` and the built-in meshes: v up, (0, 0) at the bottom-left
-  of the image); :class:`..images.ImageData` keeps row 0 = the top row of the file, and the
-  texture upload reverses the rows (``pixels[::-1]``) so GL's t = 0 is the file's bottom row
+  of the image). :class:`..images.ImageData` keeps row 0 = the top row of the file; the
+  texture upload reverses the rows (``pixels[::-1]``), so GL's t = 0 is the file's bottom row,
   and the shader samples at t = v. Hence v = 1 is the top row of the image as a person sees it.
 * ``T`` (xyz) points along increasing u: toward the image's right-hand column.
 * ``B = w * cross(N, T)`` points along increasing v: toward the **top row of the image file**
@@ -20,33 +20,43 @@ Which way the frame points, given how this project stores uvs and uploads images
 * The frame follows the mesh's own uvs: a material ``uv_scale`` / ``uv_offset`` is applied in
   the shader after this, so a negative ``uv_scale`` component mirrors the map against it.
 
-The MikkTSpace steps followed, per triangle and corner:
+The MikkTSpace steps followed:
 
-1. The triangle's dP/du and dP/dv from the uv-derivative formula (Mikkelsen's eq. 18/19),
-   each normalised; a triangle with zero uv area, or whose dP/du or dP/dv is zero, is skipped
-   (it contributes nothing, and produces no NaN).
-2. At each corner both are projected into the plane of that corner's vertex normal and
-   normalised again, then weighted by the corner angle (between its two edges, themselves
-   projected into the normal's plane) and summed per vertex.
-3. The vertex tangent is the sum of step 2 Gram-Schmidt orthogonalised against the vertex
-   normal and normalised; a vertex with nothing accumulated (unused, or only degenerate
-   triangles) gets an arbitrary unit vector perpendicular to its normal and w = +1.
-4. ``w = +1`` when ``cross(N, T)`` points the same way as the accumulated dP/dv, else ``-1``.
+1. Per triangle, dP/du and dP/dv from the uv-derivative formula (Mikkelsen's eq. 18/19), each
+   normalised. A triangle with zero uv area, a zero dP/du or dP/dv, or two corners at one
+   point contributes nothing (and produces no NaN).
+2. Per corner, dP/du projected into the plane of the corner's vertex normal and normalised
+   again, weighted by the corner angle (between its two edges, also projected into that plane).
+3. The corners of a vertex fall into fans: corners whose triangles are joined around it
+   through shared edges and have the same uv orientation (sign of the uv area). MikkTSpace gives
+   each fan its own tangent; here the fan with the largest corner-angle total supplies the
+   vertex's (summed exactly as MikkTSpace sums it), see below.
+4. The sum is Gram-Schmidt orthogonalised against the vertex normal and normalised; a vertex
+   with nothing to go by (unused, or only skipped triangles) gets +x made perpendicular to its
+   normal (MikkTSpace's default is +x), or another axis where the normal is near +-x; w = +1.
+5. ``w = +1`` when ``cross(N, T)`` points the same way as the fan's angle-weighted dP/dv, else -1.
 
-What differs from the full C algorithm, none of which matters for the project's own meshes:
+What differs from the full C algorithm (none of it happens on the built-in meshes):
 
-* MikkTSpace splits a vertex whose corners disagree in handedness (a mirrored-uv seam that
-  shares vertices) into one tangent space per handedness, and likewise a vertex whose corners
-  form fans not connected through edges. It returns a tangent per *corner*; one per vertex is
-  returned here (the index buffer is reused), so such a vertex gets the angle-weighted blend
-  and the majority's handedness. The OBJ loader and the built-in meshes split vertices at uv
-  seams already, so mirrored halves do not share vertices.
+* MikkTSpace returns a tangent per *corner*, so a vertex whose corners form several fans is
+  split: a mirrored uv sliver or a uv fold sharing vertices with its neighbours (it differs in
+  handedness), or triangles that meet only at the vertex (the cone's rim: its apex is a vertex
+  per side). One tangent per vertex is returned here (the index buffer is reused), so the
+  corners of the smaller fans get the largest fan's tangent and w instead of their own;
+  blending the fans would put every corner off. The OBJ loader splits vertices at uv seams,
+  which keeps this to a few corners of real models (under 1 % of the corners of ``spot``).
+  A vertex where two closed fans touch (a non-manifold bow tie) is taken as one fan.
+* MikkTSpace lets a zero-uv-area triangle join a fan of either orientation; here it counts as
+  positive (it contributes nothing either way, but it can join two fans). A vertex with only
+  such triangles gets w = +1 here, -1 from MikkTSpace (whose +x there is not made perpendicular).
 * MikkTSpace welds corners with bit-identical position, normal and uv even where the index
   buffer does not; here the index buffer decides what is shared.
-* MikkTSpace's w is the sign of the uv area (the triangle's winding against its uv mapping);
-  here it comes from the vertex normal (step 4). They agree wherever the winding agrees with
-  the normal (counter-clockwise seen from the side the normal points to).
-* Arithmetic is float64 (MikkTSpace: float32), and "zero" is a tiny threshold, not FLT_MIN.
+* MikkTSpace's w is the sign of the uv area; here it comes from the vertex normal (step 5).
+  They agree wherever a triangle's winding agrees with its vertex normals (counter-clockwise
+  seen from the side the normals point to).
+* Triangles only (MikkTSpace also takes quads, keeping a quad's two triangles together), the
+  default angular threshold only (180 degrees: no splits by angle), and "zero" is a tiny
+  threshold rather than FLT_MIN. Arithmetic is float32, as in MikkTSpace.
 """
 
 from __future__ import annotations
@@ -89,38 +99,61 @@ def _perpendicular(n: np.ndarray) -> np.ndarray:
     return _unit(_reject(axis, n))
 
 
-def _fans(v: np.ndarray, nxt: np.ndarray, prv: np.ndarray, flipped: np.ndarray, n: int) -> np.ndarray:
-    """A label per corner: two corners of a vertex share it when their triangles are joined around
-    the vertex through shared edges and have the same uv orientation (MikkTSpace's groups).
+def _fans(i0: np.ndarray, i1: np.ndarray, i2: np.ndarray, flipped: np.ndarray, n: int) -> np.ndarray:
+    """A fan label per corner (corner-major: all first corners, then all second, then all third).
 
-    ``v``, ``nxt``, ``prv``: each corner's vertex and the triangle's next and previous vertex;
-    ``flipped``: the corner's triangle has negative uv area. Each corner has two edges, keyed
-    (vertex, other end, orientation); corners whose keys match are joined, and labels (the
-    smallest corner number of the fan) spread by repeated minimum with pointer jumping: a few
-    vectorised passes, however large the mesh.
+    Two corners of a vertex share a label when their triangles are joined around the vertex
+    through shared edges of the same uv orientation (``flipped``: negative uv area): the groups
+    MikkTSpace gives a tangent each. Edges are matched by sorting their keys; a vertex whose
+    counts show a single fan (a closed fan: as many joins as corners; an open one: one join
+    fewer, and no corner without a join) gets its label at once, ``3M + vertex``; the others
+    (mirrored slivers, fans that meet only at the vertex) have corner numbers spread through
+    their joins, a few passes over a small subset. A vertex where two closed fans touch
+    (a non-manifold bow tie) passes the count test and is taken as one fan.
     """
-    k = len(v)
-    base = v.astype(np.int64) * n
-    o = flipped.astype(np.int64)
-    keys = np.concatenate([(base + nxt) * 2 + o, (base + prv) * 2 + o])
-    order = np.argsort(keys, kind="stable")      # timsort: runs of a mesh's keys are partly sorted
-    ks = keys[order]
-    first = np.empty(len(ks), bool)
-    first[:1] = True
-    np.not_equal(ks[1:], ks[:-1], out=first[1:])
-    starts = np.flatnonzero(first)
-    run = np.empty(len(ks), np.intp)
-    run[order] = np.cumsum(first) - 1               # each key's run of equal keys
-    run_a, run_b = run[:k], run[k:]
-    owner = order % k                               # the corner of each sorted key
-    label = np.arange(k)
-    while k:
-        run_min = np.minimum.reduceat(label[owner], starts)
-        new = np.minimum(label, np.minimum(run_min[run_a], run_min[run_b]))
-        new = new[new]
-        if np.array_equal(new, label):
-            break
-        label = new
+    m = len(i0)
+    c3 = 3 * m
+    start = np.concatenate([i0, i1, i2])               # edge j of a triangle: corner j -> corner j + 1
+    end = np.concatenate([i1, i2, i0])
+    lo = np.minimum(start, end).astype(np.int64, copy=False)
+    keys = (lo * n + np.maximum(start, end)) * 2 + np.tile(flipped, 3)
+    order = np.argsort(keys, kind="stable")            # timsort: a mesh's keys come partly sorted
+    ks = np.take(keys, order)
+    same = np.flatnonzero(ks[1:] == ks[:-1])
+    ea, eb = np.take(order, same), np.take(order, same + 1)   # two triangles on one edge (chained if more)
+
+    def end_corner(e: np.ndarray) -> np.ndarray:       # edge e = j * M + f starts at corner e
+        return np.where(e >= 2 * m, e - 2 * m, e + m)
+
+    along = np.take(start, ea) == np.take(start, eb)   # same direction: inconsistent winding
+    pa = np.concatenate([ea, end_corner(ea)])
+    pb = np.concatenate([np.where(along, eb, end_corner(eb)), np.where(along, end_corner(eb), eb)])
+
+    pv = np.take(start, pa)                            # the vertex of each join
+    corners = np.bincount(start, minlength=n)
+    joins = np.bincount(pv, minlength=n)
+    joined = np.zeros(c3, bool)
+    joined[pa] = True
+    joined[pb] = True
+    lonely = np.bincount(start[~joined], minlength=n)  # corners of a vertex without any join
+    single = (joins == corners) | ((joins == corners - 1) & (lonely == 0)) | (corners <= 1)
+    label = np.take(c3 + np.arange(n), start)
+    sub = np.flatnonzero(~np.take(single, pv))
+    if len(sub):
+        pa, pb = np.take(pa, sub), np.take(pb, sub)
+        nodes = np.unique(np.concatenate([pa, pb]))
+        label[nodes] = nodes
+        while True:
+            low = np.minimum(label[pa], label[pb])
+            np.minimum.at(label, pa, low)
+            np.minimum.at(label, pb, low)
+            before = label[nodes]
+            label[nodes] = label[before]               # pointer jumping
+            if np.array_equal(label[nodes], before):
+                break
+    lone = np.flatnonzero(~np.take(single, start))
+    lone = lone[np.take(label, lone) >= c3]            # a corner of a split vertex with no join
+    label[lone] = lone
     return label
 
 
@@ -153,14 +186,15 @@ def vertex_tangents(positions: np.ndarray, normals: np.ndarray, uvs: np.ndarray,
     area = t21[0] * t31[1] - t21[1] * t31[0]            # twice the signed uv area
     dpdu = t31[1] * d1 - t21[1] * d2
     dpdv = t21[0] * d2 - t31[0] * d1
-    good = (np.abs(area) > _TINY) & (_dot(dpdu, dpdu) > _TINY) & (_dot(dpdv, dpdv) > _TINY)
+    d21 = d2 - d1
+    good = (np.abs(area) > _TINY) & (_dot(dpdu, dpdu) > _TINY) & (_dot(dpdv, dpdv) > _TINY) \
+        & (_dot(d1, d1) > 0.0) & (_dot(d2, d2) > 0.0) & (_dot(d21, d21) > 0.0)   # two corners at one point
     sign = np.where(good, np.sign(area), np.float32(0.0))   # skipped triangles contribute zero
     tri_s, tri_t = _unit(dpdu) * sign, _unit(dpdv) * sign
 
     # per corner, corner-major (all first corners, then all second, then all third): the corner
     # angle between its edges and dP/du, both in the plane of the corner's vertex normal
     v = np.concatenate([i0, i1, i2])
-    d21 = d2 - d1
     edges = ((d2, d1), (-d1, d21), (-d21, -d2))        # corner -> previous, corner -> next corner
     weight = np.empty(3 * m, np.float32)
     s = np.empty((3, 3 * m), np.float32)
@@ -173,14 +207,14 @@ def vertex_tangents(positions: np.ndarray, normals: np.ndarray, uvs: np.ndarray,
     # MikkTSpace gives each fan of a vertex (corners joined through edges, one uv orientation)
     # its own tangent; with one tangent per vertex the fan with the largest corner-angle total
     # wins, and is then exact where a blend would bend every corner (a mirrored sliver...)
-    label = _fans(v, np.concatenate([i1, i2, i0]), np.concatenate([i2, i0, i1]), np.tile(area < 0.0, 3), n)
-    fan_weight = np.bincount(label, weights=weight, minlength=len(label))[label]
-    best = np.zeros(n, np.float32)
+    label = _fans(i0, i1, i2, area < 0.0, n)
+    fan_weight = np.take(np.bincount(label, weights=weight, minlength=3 * m + n), label)
+    best = np.zeros(n)
     np.maximum.at(best, v, fan_weight)
-    winner = np.full(n, len(label))
-    top = np.flatnonzero(fan_weight >= best[v])
+    winner = np.full(n, 3 * m + n)
+    top = np.flatnonzero(fan_weight >= np.take(best, v))
     np.minimum.at(winner, v[top], label[top])          # ties: the fan with the smallest label
-    weight = weight * (label == winner[v])
+    weight = weight * (label == np.take(winner, v))
     tan = np.stack([np.bincount(v, weights=s[c] * weight, minlength=n) for c in range(3)])
     # dot(cross(N, T), B) ignores B's normal component: dP/dv needs no projection here
     bit = np.stack([np.bincount(v, weights=np.tile(tri_t[c], 3) * weight, minlength=n) for c in range(3)])

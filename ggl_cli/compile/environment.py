@@ -18,6 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..assets import skybox as sky_assets
+from ..errors import AssetError, Diagnostic, SceneError
 from ..renderlist import EnvironmentRef, SkyboxRef
 from . import transforms as tf
 from .builder import FrameBuilder
@@ -42,6 +43,18 @@ def _source(b: FrameBuilder) -> tuple[str, tuple[str, ...], float] | None:
     return "equirect", (key,), float(env.rotation)
 
 
+def at_source(b: FrameBuilder, check) -> None:
+    """Run ``check()``; an asset error in the environment image is reported at ``environment.source``
+    (file:line of the scene), the image's own message after it."""
+    try:
+        check()
+    except AssetError as exc:
+        parsed = b.parsed
+        line, col = parsed.marks.find(("environment", "source"))
+        raise SceneError(Diagnostic(str(parsed.path), line, col, "environment.source",
+                                    exc.diagnostics[0].format())) from None
+
+
 def rotation_to_image(degrees: float) -> bytes:
     """mat3 (column-major float32 bytes) turning a world direction into the image's frame: the
     inverse of the image's rotation about +Y (as the sky shader's ``u_sky_inverse`` does)."""
@@ -55,9 +68,12 @@ def params(b: FrameBuilder) -> EnvironmentParams | None:
     if src is None:
         return None
     form, keys, rotation = src
-    sky_assets.validate(b.library, form, keys)
     env = b.parsed.scene.environment
     assert env is not None
+    if env.from_skybox:
+        sky_assets.validate(b.library, form, keys)         # the sky's own errors, as the skybox reports them
+    else:
+        at_source(b, lambda: sky_assets.validate(b.library, form, keys))
     return EnvironmentParams(specular=EnvironmentRef(form, keys, "specular"),
                              irradiance=EnvironmentRef(form, keys, "irradiance"),
                              intensity=float(env.intensity), rotation=rotation_to_image(rotation),

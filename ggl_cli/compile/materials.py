@@ -23,6 +23,7 @@ from typing import Literal
 import numpy as np
 
 from ..assets.library import AssetLibrary
+from ..errors import AssetError, Diagnostic, SceneError
 from ..renderlist import (
     MAX_LIGHTS,
     BrdfLutRef,
@@ -286,7 +287,23 @@ class Materials:
         if hit is None:
             mat = self.materials[name] if name is not None else DEFAULT_MATERIAL
             hit = self._cache[key] = _params_from_scene(mat, self.parsed, self.library, uv_scale)
+            if name is not None:
+                self._check_maps(name, hit)
         return hit
+
+    def _check_maps(self, name: str, params: MaterialParams) -> None:
+        """Decode the pbr maps now: a bad one is reported at its scene key (file:line), the
+        image's own message after it."""
+        for field_name, *_ in PBR_MAPS:
+            ref = getattr(params, field_name)
+            if ref is None:
+                continue
+            try:
+                self.library.image(ref.key)
+            except AssetError as exc:
+                line, col = self.parsed.marks.find(("materials", name, field_name))
+                raise SceneError(Diagnostic(str(self.parsed.path), line, col, f"materials.{name}.{field_name}",
+                                            exc.diagnostics[0].format())) from None
 
     def mtl(self, mesh_key: str, mtl) -> MaterialParams:
         key = ("mtl", mesh_key, mtl.name)

@@ -39,7 +39,7 @@ from .mipmaps import _TO_LINEAR, float_chain, rgba_half
 #: supports (an equirect's width / 4, a cube's face).
 BASE_MAX = 512
 SPECULAR_SIZE = 256
-SPECULAR_SAMPLES = 192
+SPECULAR_SAMPLES = 128
 IRRADIANCE_SIZE = 32
 IRRADIANCE_SOURCE = 16
 LUT_SIZE = 128
@@ -130,21 +130,25 @@ def _key(mode: str, **extra: str) -> ProgramKey:
     return ProgramKey("environment", tuple(sorted({mode: "1", **extra}.items())))
 
 
-def _source_texture(ctx, kind: str, arrays: list[np.ndarray]):
-    """The source as a float texture with mipmaps (levels read when it is larger than the base)."""
+def _source_texture(ctx, kind: str, arrays: list[np.ndarray], mipmaps: bool):
+    """The source as a float texture, with mipmaps when it is larger than the base (they are read)."""
     import moderngl
 
     from .skybox_textures import create_float_cube
     if kind == "cube":
-        return create_float_cube(ctx, [rgba_half(f) for f in arrays])
+        faces = [rgba_half(f) for f in arrays]
+        return create_float_cube(ctx, faces, None if mipmaps else [[] for _ in faces])
     from .mipmaps import GL_TEXTURE_2D, upload_levels
     half = rgba_half(arrays[0])
     h, w = half.shape[:2]
     tex = ctx.texture((w, h), 4, half.tobytes(), dtype="f2")
-    chain = float_chain(half)
-    if not upload_levels(GL_TEXTURE_2D, tex.glo, [(0, i, img) for i, img in enumerate(chain, start=1)], len(chain)):
-        tex.build_mipmaps()
-    tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+    tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
+    if mipmaps:
+        chain = float_chain(half)
+        if not upload_levels(GL_TEXTURE_2D, tex.glo, [(0, i, img) for i, img in enumerate(chain, start=1)],
+                             len(chain)):
+            tex.build_mipmaps()
+        tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
     tex.repeat_x = True
     tex.repeat_y = False
     return tex
@@ -192,10 +196,10 @@ def prefilter(ctx, program: Callable[[ProgramKey], Any], state, kind: str, array
     runner = _Runner(ctx, program, state)
     src = base_tex = None
     try:
-        src = _source_texture(ctx, kind, arrays)
         size = base_size(kind, arrays)
         extent = arrays[0].shape[1] / 4.0 if kind == "equirect" else float(arrays[0].shape[0])
         lod = max(0.0, math.log2(extent / size))
+        src = _source_texture(ctx, kind, arrays, mipmaps=lod > 0.0)
         face_key = _key("FACE", **({"SOURCE_EQUIRECT": "1"} if kind == "equirect" else {}))
         base = np.stack([runner.draw(face_key, (size, size), {"u_face": f, "u_source_lod": lod},
                                      {"u_source": src}) for f in range(6)])
