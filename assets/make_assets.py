@@ -45,6 +45,21 @@ def bricks(w: int = 256, h: int = 256) -> np.ndarray:
     return np.clip(img, 0, 255).astype(np.uint8)
 
 
+def bricks_normal(w: int = 256, h: int = 256, depth: float = 2.0) -> np.ndarray:
+    """A tangent-space normal map (OpenGL / Y+ convention: +y toward the image's top) for
+    ``bricks``: the mortar lines are grooves with rounded (smoothstep) brick edges."""
+    y, x = np.mgrid[0:h, 0:w].astype(np.float64)
+    row = y // 32
+    xs = (x + (row % 2) * 32) % 64
+    d = np.minimum(np.minimum(y % 32, 32 - y % 32), np.minimum(xs, 64 - xs))   # distance to the mortar
+    t = np.clip((d - 1.5) / 4.0, 0, 1)
+    height = t * t * (3 - 2 * t) * depth
+    gy, gx = np.gradient(height)                 # per pixel; rows run down the image
+    n = np.stack([-gx, gy, np.ones_like(height)], -1)      # +y toward the top row
+    n /= np.linalg.norm(n, axis=-1, keepdims=True)
+    return np.round((n * 0.5 + 0.5) * 255).astype(np.uint8)
+
+
 def marble(size: int = 256) -> np.ndarray:
     rng = np.random.default_rng(11)
     y, x = np.mgrid[0:size, 0:size] / size
@@ -287,6 +302,7 @@ def main() -> None:
     meshes = ROOT / "meshes"
     meshes.mkdir(exist_ok=True)
     for name, img in (("checker", checker()), ("uv_grid", uv_grid()), ("bricks", bricks()),
+                      ("bricks_normal", bricks_normal()),
                       ("marble", marble()), ("leaf", leaf()), ("soft_spots", soft_spots()),
                       ("logo", logo())):
         Image.fromarray(img).save(tex / f"{name}.png", optimize=False, compress_level=9)

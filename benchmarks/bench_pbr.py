@@ -31,7 +31,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "assets"))
 
-from make_assets import studio_hdr  # noqa: E402
+from make_assets import studio_hdr  # type: ignore[import-not-found]  # noqa: E402
 
 from ggl_cli.assets.hdr import write_hdr  # noqa: E402
 from ggl_cli.pipeline import Renderer  # noqa: E402
@@ -77,12 +77,13 @@ def prefilter_times(scene_path: Path, cache: Path) -> tuple[float, float, float,
     out = []
     for _ in range(2):
         with Renderer() as r:
-            r.executor                               # the GL context, before timing
+            r.gpu_info()                             # the GL context, before timing
             parsed = parse_scene_file(scene_path)
             t = time.perf_counter()
             r.render(parsed)
             frame = time.perf_counter() - t
-            out += [r.executor.environment_stats["seconds"], frame]
+            stats = r.executor.environment_stats
+            out += [stats["seconds"] + stats["lut_seconds"], frame]
     return out[0], out[1], out[2], out[3]
 
 
@@ -118,10 +119,11 @@ def main() -> None:
         for k in ("blinn", "pbr"):
             print(f"  {k:6s} {1 / med[k]:7.2f} fps  ({med[k] * 1000:7.1f} ms)")
         print(f"  pbr / blinn: {med['pbr'] / med['blinn']:.2f}x  (target <= 1.25x)")
-        print(f"prefiltering the 2048x1024 HDR (decode, GPU prefilter, LUT, disk write): {first * 1000:.0f} ms "
-              f"(its first frame {first_frame * 1000:.0f} ms; target <= 2000 ms)")
-        print(f"disk-cache hit in a fresh renderer: {hit * 1000:.1f} ms (its first frame {hit_frame * 1000:.0f} ms; "
-              f"target <= 50 ms)")
+        print(f"first use of the 2048x1024 HDR in a fresh renderer, empty disk cache: {first * 1000:.0f} ms in "
+              f"the prefilter and LUT (GPU, readback, disk write); the first frame costs "
+              f"{(first_frame - hit_frame) * 1000:.0f} ms more than with a warm disk cache (target <= 2000 ms)")
+        print(f"warm disk-cache hit in a fresh renderer: {hit * 1000:.1f} ms (target <= 50 ms); first frames "
+              f"{first_frame * 1000:.0f} ms cold, {hit_frame * 1000:.0f} ms warm")
 
 
 if __name__ == "__main__":

@@ -121,8 +121,8 @@ def test_prefiltered_environment_is_cached(tmp_path):
         assert len(entries) == 2                                      # the environment and the LUT
         with Renderer() as r:
             c = r.render(scene).pixels
-            assert r.executor.environment_stats == {**r.executor.environment_stats, "prefiltered": 0,
-                                                    "disk_hits": 1}
+            assert r.executor.environment_stats["prefiltered"] == 0
+            assert r.executor.environment_stats["disk_hits"] == 1
         assert np.array_equal(a, c)
         two_tone(path, 0.5, 0.1, width=256)                            # edited: a new version
         os.utime(path, ns=(1, 1))

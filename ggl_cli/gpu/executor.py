@@ -93,7 +93,8 @@ class Executor:
         self._environments: OrderedDict[tuple, object] = OrderedDict()   # prefiltered CPU copies, LRU
         self._lut: np.ndarray | None = None
         self._prefilter_programs: set = set()          # programs a prefilter acquired (released after it)
-        self.environment_stats = {"prefiltered": 0, "disk_hits": 0, "memory_hits": 0, "seconds": 0.0}
+        self.environment_stats = {"prefiltered": 0, "disk_hits": 0, "memory_hits": 0, "seconds": 0.0,
+                                  "lut_seconds": 0.0}
 
     # -- lifecycle -------------------------------------------------------------------------
     def __enter__(self) -> Executor:
@@ -330,6 +331,8 @@ class Executor:
     def _brdf_lut(self, size: int) -> np.ndarray:
         if self._lut is not None and self._lut.shape[0] == size:
             return self._lut
+        import time
+        t0 = time.perf_counter()
         from ..assets.envcache import content_key
         from . import environment as env
         disk = self._env_disk()
@@ -348,6 +351,7 @@ class Executor:
             if disk is not None:
                 disk.store(key, {"lut": lut})
         self._lut = lut
+        self.environment_stats["lut_seconds"] += time.perf_counter() - t0
         return lut
 
     def _upload_pass_data(self, p: Pass) -> None:
@@ -400,6 +404,7 @@ class Executor:
             self._check_names(item)
         program = res.programs.acquire(item.program)
         held.append(("programs", item.program))
+        bound = []
         for binding in item.textures:
             src = binding.source
             if isinstance(src, TextureRef):
@@ -420,6 +425,8 @@ class Executor:
                 held.append(("textures", src))
             else:
                 texture = targets[src.target].texture(src.attachment)
+            bound.append((binding, texture))
+        for binding, texture in bound:     # after every upload: creating a texture rebinds unit 0
             texture.use(binding.slot)
             _set(program, binding.uniform, binding.slot)
         for name, value in item.uniforms:

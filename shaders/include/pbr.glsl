@@ -38,16 +38,18 @@ vec3 pbr_brdf(vec3 N, vec3 V, vec3 L, float NoL, vec3 base, float metallic, floa
     float a = roughness * roughness;
     float a2 = a * a;
     float spec = pbr_vis(NoL, NoV, a2) * pbr_d_ggx(NoH, a2);
-    float fw = pow(1.0 - abs(dot(V, H)), 5.0);
+    float c = 1.0 - abs(dot(V, H));
+    float c2 = c * c;
+    float fw = c2 * c2 * c;                 // (1 - |V.H|)^5
     vec3 dielectric = mix(base / PBR_PI, vec3(spec), 0.04 + 0.96 * fw);
     vec3 metal = (base + (1.0 - base) * fw) * spec;
     return mix(dielectric, metal, metallic);
 }
 
-// Single plus multiple scattering of the split sum (Fdez-Aguera), F0 of the surface.
-vec3 pbr_ggx_fresnel(vec2 ab, float NoV, float roughness, vec3 F0) {
+// Single plus multiple scattering of the split sum (Fdez-Aguera), F0 of the surface; fv = (1 - N.V)^5.
+vec3 pbr_ggx_fresnel(vec2 ab, float fv, float roughness, vec3 F0) {
     vec3 Fr = max(vec3(1.0 - roughness), F0) - F0;
-    vec3 k_S = F0 + Fr * pow(1.0 - NoV, 5.0);
+    vec3 k_S = F0 + Fr * fv;
     vec3 FssEss = k_S * ab.x + ab.y;
 #ifdef PBR_SINGLE_SCATTERING            // tests only: without the energy compensation (fails the furnace)
     return FssEss;
@@ -69,8 +71,11 @@ vec3 pbr_ambient(vec3 N, vec3 V, vec3 base, float metallic, float roughness) {
     diffuse += env_irradiance(N);
     specular += env_specular(reflect(-V, N), roughness);
 #endif
-    vec3 dielectric = mix(base * diffuse, specular, pbr_ggx_fresnel(ab, NoV, roughness, vec3(0.04)));
-    vec3 metal = pbr_ggx_fresnel(ab, NoV, roughness, base) * specular;
+    float c = 1.0 - NoV;
+    float c2 = c * c;
+    float fv = c2 * c2 * c;
+    vec3 dielectric = mix(base * diffuse, specular, pbr_ggx_fresnel(ab, fv, roughness, vec3(0.04)));
+    vec3 metal = pbr_ggx_fresnel(ab, fv, roughness, base) * specular;
     return mix(dielectric, metal, metallic);
 }
 
