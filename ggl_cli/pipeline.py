@@ -20,7 +20,7 @@ import numpy as np
 
 from .assets.library import AssetLibrary
 from .errors import Diagnostic, OptionError, SceneError, Warnings
-from .renderlist import RenderList, overlay_image_keys
+from .renderlist import RenderList, overlay_image_keys, plain_image_keys
 from .schema.validate import ParsedScene, parse_scene_file
 
 if TYPE_CHECKING:
@@ -73,8 +73,8 @@ def check_scene(path: str | Path, strict: bool = False, use_cache: bool = True) 
         from .composition.shots import check_shots
         check_shots(parsed, library)
     rl = compile_scene(parsed, library)
-    for key in rl.textures:
-        library.image(key)
+    for key in rl.textures:              # every image, skies and environments too (even when cached)
+        library.any_image(key)
     return parsed, list(library.warnings.items)
 
 
@@ -117,8 +117,8 @@ class Renderer:
             from .composition.shots import render_shot
             return render_shot(self, parsed, frame, aovs=aovs, overlay_values=overlay_values)
         rl = compile_scene(parsed, self.library, frame=frame, aovs=aovs)
-        for key in rl.textures:           # decode images before touching the GPU (errors first)
-            self.library.image(key)
+        for key in plain_image_keys(rl):  # decode images before touching the GPU (errors first; skies and
+            self.library.image(key)       # environments: their producers check them, the disk cache may hold them)
         from .gpu.context import check_output_limits
         check_output_limits(parsed, self.executor.info)
         try:

@@ -495,6 +495,13 @@ class RenderList:
         return sum(len(p.items) for p in self.passes if p.data is not None)
 
 
+def plain_image_keys(rl: RenderList) -> list[str]:
+    """The image keys a frame samples as plain textures (:class:`TextureRef`: materials,
+    sprites), not as a sky's or an environment's images."""
+    return sorted({b.source.key for p in rl.passes for it in p.items for b in it.textures
+                   if isinstance(b.source, TextureRef)})
+
+
 def graph_problems(rl: RenderList) -> list[str]:
     """What is wrong with the pass graph (empty when it can run): every target a pass writes
     or reads is declared, reads come from earlier passes and never from the pass's own target,

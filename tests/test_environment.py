@@ -123,6 +123,7 @@ def test_prefiltered_environment_is_cached(tmp_path):
             c = r.render(scene).pixels
             assert r.executor.environment_stats["prefiltered"] == 0
             assert r.executor.environment_stats["disk_hits"] == 1
+            assert r.library.stats.image_loads == 0                   # the HDR is not even decoded
         assert np.array_equal(a, c)
         two_tone(path, 0.5, 0.1, width=256)                            # edited: a new version
         os.utime(path, ns=(1, 1))
@@ -136,6 +137,34 @@ def test_prefiltered_environment_is_cached(tmp_path):
             os.environ.pop("XDG_CACHE_HOME", None)
         else:
             os.environ["XDG_CACHE_HOME"] = old
+
+
+@pytest.mark.parametrize("form", ["cross", "equirect_hdr"])
+def test_skybox_levels_are_cached_on_disk(tmp_path, monkeypatch, form):
+    """A sky's decoded, filtered texture levels go to the disk cache: a fresh renderer (a new
+    process) neither decodes nor filters its images, and draws the same bytes; ggl check still
+    decodes them."""
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    if form == "cross":
+        rng = np.random.default_rng(3)
+        Image.fromarray(rng.integers(0, 255, (96, 128, 3), dtype=np.uint8)).save(tmp_path / "sky.png")
+        sky = {"cross": "sky.png"}
+    else:
+        write_hdr(tmp_path / "sky.hdr", np.random.default_rng(4).uniform(0, 3, (32, 64, 3)).astype(np.float32))
+        sky = {"equirect": "sky.hdr"}
+    scene = tmp_path / "s.yaml"
+    scene.write_text(yaml.safe_dump({"ggl": 1, "output": {"width": 48, "height": 32},
+                                     "camera": {"position": [0, 0, 0], "target": [0.3, 0.2, -1]}, "skybox": sky}))
+    with Renderer() as r:
+        a = r.render(scene).pixels
+        assert r.library.stats.image_loads == 1
+    assert len(list((tmp_path / "cache").rglob("*.gglenv"))) == 1
+    with Renderer() as r:
+        b = r.render(scene).pixels
+        assert r.library.stats.image_loads == 0
+    assert np.array_equal(a, b)
+    from ggl_cli.pipeline import check_scene
+    check_scene(scene)                                       # decodes (no error: the file is fine)
 
 
 def test_damaged_disk_entry_is_rebuilt(tmp_path, monkeypatch):

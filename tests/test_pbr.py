@@ -339,3 +339,49 @@ def test_normal_map_tilts_like_geometry(render_dict, tmp_path, tangent_space):
     mask = np.isfinite(P[..., 0])
     assert_close(img, want, mask)
     assert np.abs(want - flat)[mask].max() > 20            # the tilt is visible
+
+
+def texel_png(path: Path, rgb) -> np.ndarray:
+    """A 4x4 PNG of one colour (8-bit); returns the colour as the GPU reads it (linear /255)."""
+    rgb = np.asarray(rgb, np.uint8)
+    Image.fromarray(np.tile(rgb, (4, 4, 1))).save(path)
+    return rgb / 255.0
+
+
+def srgb_decode(c):
+    c = np.asarray(c, float)
+    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+
+
+@pytest.mark.parametrize("maps", ["metallic_roughness", "emissive", "occlusion", "base"])
+def test_pbr_texture_maps(render_dict, tmp_path, maps):
+    """metallic_roughness_texture (linear: G times roughness, B times metallic), emissive_texture
+    (sRGB, times emissive * strength), occlusion_texture (R, on the ambient light only, by
+    occlusion_strength) and the base colour texture (sRGB), each against the contract's formula
+    with the map's value put into the material by hand."""
+    mat = {"base_color": [0.9, 0.6, 0.4], "metallic": 0.8, "roughness": 0.9}
+    want_mat = dict(mat)
+    occlusion = 1.0
+    if maps == "metallic_roughness":
+        t = texel_png(tmp_path / "mr.png", [0, 128, 64])
+        mat["metallic_roughness_texture"] = "mr.png"
+        want_mat.update(roughness=0.9 * t[1], metallic=0.8 * t[2])
+    elif maps == "emissive":
+        t = texel_png(tmp_path / "e.png", [200, 100, 30])
+        mat.update(emissive=[0.5, 0.5, 1.0], emissive_strength=1.5, emissive_texture="e.png")
+        want_mat.update(emissive=list(np.array([0.5, 0.5, 1.0]) * srgb_decode(t)), emissive_strength=1.5)
+    elif maps == "occlusion":
+        t = texel_png(tmp_path / "ao.png", [64, 255, 255])
+        mat.update(occlusion_texture="ao.png", occlusion_strength=0.75)
+        occlusion = 1 + 0.75 * (t[0] - 1)
+    else:
+        t = texel_png(tmp_path / "b.png", [180, 90, 240])
+        mat["texture"] = "b.png"
+        want_mat["base_color"] = list(np.array(mat["base_color"]) * srgb_decode(t))
+    lights = [LIGHTS[0], {"type": "ambient", "color": [0.3, 0.3, 0.3]}]
+    scene = {"ggl": 1, "output": linear_out(), "camera": {"position": list(EYE), "target": list(TARGET), "fov": FOV},
+             "lights": lights, "materials": {"m": mat}, "ground": {"size": 40, "material": "m", "shading": "pbr"}}
+    img = render_dict(scene)
+    P = ground_points(EYE, TARGET, FOV)
+    want = to_bytes(pbr_direct(P, np.array([0.0, 1.0, 0.0]), EYE, lights, want_mat, occlusion=occlusion, samples=48))
+    assert_close(img, want, np.isfinite(P[..., 0]))

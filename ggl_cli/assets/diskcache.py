@@ -300,13 +300,7 @@ class MeshDiskCache:
             return
         path = self.entry_path(key)
         try:
-            with atomic_file(path, make_parents=True) as f:
-                f.write(head)
-                pos = len(head)
-                for name, offset in layout:
-                    f.write(b"\0" * (offset - pos))
-                    f.write(arrays[name].data)
-                    pos = offset + arrays[name].nbytes
+            write_entry_file(path, head, layout, arrays)
             self.stats.writes += 1
         except OSError:                      # a read-only or full cache never fails a render
             self.stats.write_errors += 1
@@ -359,6 +353,17 @@ def _layout(header: dict, arrays: dict[str, np.ndarray]) -> tuple[bytes, list[tu
     assert fixed + len(text) <= start
     text += b" " * (start - fixed - len(text))
     return MAGIC + len(text).to_bytes(8, "little") + text, list(zip(arrays, offsets)), size
+
+
+def write_entry_file(path: Path, head: bytes, layout: list[tuple[str, int]], arrays: dict[str, np.ndarray]) -> None:
+    """Write an entry (``_layout``'s head, then each array at its offset) atomically."""
+    with atomic_file(path, make_parents=True) as f:
+        f.write(head)
+        pos = len(head)
+        for name, offset in layout:
+            f.write(b"\0" * (offset - pos))
+            f.write(arrays[name].data)
+            pos = offset + arrays[name].nbytes
 
 
 def _align(n: int) -> int:

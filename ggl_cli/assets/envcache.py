@@ -19,12 +19,20 @@ from pathlib import Path
 
 import numpy as np
 
-from ..writers.atomic import atomic_file
-from .diskcache import ALIGN, _layout, _read_entry_file, _touch, cache_limit, default_cache_root, prune_cache
+from .diskcache import (
+    ALIGN,
+    _layout,
+    _read_entry_file,
+    _touch,
+    cache_limit,
+    default_cache_root,
+    prune_cache,
+    write_entry_file,
+)
 
 SUFFIX = ".gglenv"
 FORMAT = 1
-_DTYPES = {"<f2": np.float16, "<f4": np.float32}
+_DTYPES = {"<f2": np.float16, "<f4": np.float32, "|u1": np.uint8}
 
 
 def content_key(kind: str, version: int, parts: tuple[str, ...]) -> str:
@@ -96,13 +104,7 @@ class EnvironmentDiskCache:
             return
         path = self.path(key)
         try:
-            with atomic_file(path, make_parents=True) as f:
-                f.write(head)
-                pos = len(head)
-                for name, offset in layout:
-                    f.write(b"\0" * (offset - pos))
-                    f.write(arrays[name].data)
-                    pos = offset + arrays[name].nbytes
+            write_entry_file(path, head, layout, arrays)
             self.writes += 1
         except OSError:
             return

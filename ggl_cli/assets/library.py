@@ -160,27 +160,22 @@ class AssetLibrary:
         return file_key(path.resolve())
 
     def image(self, key: str):
-        hit = self._images.get(key)
-        if hit is not None:
-            self._touch("image", key)
-            self.stats.image_hits += 1
-            return hit
+        """An 8-bit texture image: :class:`~ggl_cli.assets.images.ImageData`."""
         from .images import load_image
-        data = load_image(key_path(key))
-        self.stats.image_loads += 1
-        self._images[key] = data
-        self._touch("image", key)
-        return data
+        return self._decoded(key, load_image)
 
     def hdr_image(self, key: str):
         """A linear high-dynamic-range image (``.hdr``, ``.exr``): :class:`~ggl_cli.assets.hdr.HdrImage`."""
+        from .hdr import load_hdr
+        return self._decoded(key, load_hdr)
+
+    def _decoded(self, key: str, load):
         hit = self._images.get(key)
         if hit is not None:
             self._touch("image", key)
             self.stats.image_hits += 1
             return hit
-        from .hdr import load_hdr
-        data = load_hdr(key_path(key))
+        data = load(key_path(key))
         self.stats.image_loads += 1
         self._images[key] = data
         self._touch("image", key)

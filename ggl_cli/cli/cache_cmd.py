@@ -1,4 +1,5 @@
-"""``ggl cache info`` and ``ggl cache clear``: the on-disk mesh cache, seen and emptied.
+"""``ggl cache info`` and ``ggl cache clear``: the on-disk cache (meshes, prefiltered
+environments and sky textures), seen and emptied.
 
 The folder, its entries and the size cap are :mod:`ggl_cli.assets.diskcache`'s; this module
 only prints. Both commands exit 0, also when the folder does not exist yet.
@@ -12,7 +13,7 @@ import time
 import typer
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
-                  help="Inspect or empty the on-disk mesh cache.")
+                  help="Inspect or empty the on-disk cache (meshes, prefiltered environments, sky textures).")
 
 
 def _size(n: int) -> str:

@@ -18,15 +18,51 @@ from __future__ import annotations
 import numpy as np
 
 from ..assets import skybox as sky_assets
+from ..assets.envcache import EnvironmentDiskCache, content_key
 from ..errors import AssetError, Diagnostic, SceneError
 from ..renderlist import EnvironmentRef, SkyboxRef
 from . import transforms as tf
 from .builder import FrameBuilder
 from .materials import EnvironmentParams
 
-#: Mip levels of the prefiltered specular cube: level i is GGX-prefiltered for roughness
-#: i / (levels - 1) (``gpu/environment.py`` makes them; the shader picks lod = roughness * (levels - 1)).
+#: What a prefiltered environment is (``gpu/environment.py`` makes it; every value is part of
+#: its disk-cache key). Mip levels of the specular cube: level i is GGX-prefiltered for
+#: roughness i / (levels - 1) (the shader picks lod = roughness * (levels - 1)).
 SPECULAR_LEVELS = 6
+BASE_MAX = 512                # face size of the base radiance cube, at most
+SPECULAR_SIZE = 256           # level 0 of the specular cube, at most
+SPECULAR_SAMPLES = 128        # GGX importance samples per texel
+IRRADIANCE_SIZE = 32
+IRRADIANCE_SOURCE = 16        # the base cube box-filtered to this for the irradiance sums
+LUT_SIZE = 128
+LUT_SAMPLES = 4096
+PREFILTER_VERSION = 1         # bump when the shaders' maths changes
+SKY_VERSION = 1               # the skybox textures' levels (gpu/skybox_textures.py)
+
+
+def environment_key(form: str, keys: tuple[str, ...]) -> str:
+    """The disk-cache key of an environment prefiltered from the images under ``keys`` (their
+    path, mtime and size) in skybox ``form``."""
+    params = (BASE_MAX, SPECULAR_SIZE, SPECULAR_SAMPLES, SPECULAR_LEVELS, IRRADIANCE_SIZE, IRRADIANCE_SOURCE)
+    return content_key("environment", PREFILTER_VERSION, (form, ":".join(map(str, params)), *keys))
+
+
+def lut_key(size: int) -> str:
+    return content_key("brdf-lut", PREFILTER_VERSION, (str(size), str(LUT_SAMPLES)))
+
+
+def sky_key(form: str, keys: tuple[str, ...]) -> str:
+    """The disk-cache key of a skybox's texture levels."""
+    return content_key("skybox", SKY_VERSION, (form, *keys))
+
+
+def cached(library, key: str) -> bool:
+    """Whether the disk cache holds ``key``: its images were decoded and checked when it was
+    made, so compiling need not decode them again (``ggl check`` still does)."""
+    if not library.use_disk_cache:
+        return False
+    root = library.disk_cache.root if library.disk_cache is not None else None
+    return EnvironmentDiskCache(root).path(key).is_file()
 
 
 def _source(b: FrameBuilder) -> tuple[str, tuple[str, ...], float] | None:
@@ -70,7 +106,9 @@ def params(b: FrameBuilder) -> EnvironmentParams | None:
     form, keys, rotation = src
     env = b.parsed.scene.environment
     assert env is not None
-    if env.from_skybox:
+    if cached(b.library, environment_key(form, keys)):
+        pass                                               # checked when it was prefiltered
+    elif env.from_skybox:
         sky_assets.validate(b.library, form, keys)         # the sky's own errors, as the skybox reports them
     else:
         at_source(b, lambda: sky_assets.validate(b.library, form, keys))

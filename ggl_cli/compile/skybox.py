@@ -70,7 +70,9 @@ def produce(b: FrameBuilder) -> None:
     else:
         assert b.instant.skybox is not None
         rotation = b.instant.skybox.rotation
-    sky_assets.validate(b.library, ref.form, ref.keys)
+    from .environment import cached, sky_key
+    if not cached(b.library, sky_key(ref.form, ref.keys)):    # else checked when it was cached
+        sky_assets.validate(b.library, ref.form, ref.keys)
     fog = b.instant.fog
     fog_sky = fog is not None and fog.sky
     uniforms: tuple = (("u_sky_inverse", sky_inverse(b, rotation).T.astype(np.float32).tobytes()),)

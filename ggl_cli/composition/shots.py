@@ -248,7 +248,7 @@ def check_shots(parsed: ParsedScene, library: AssetLibrary) -> None:
     for k in range(len(parsed.scene.shots or ())):
         rl = _compile(shot_scene(parsed, k), library, frame=0)
         for key in rl.textures:
-            library.image(key)
+            library.any_image(key)
 
 
 # -- --stats --------------------------------------------------------------------------------

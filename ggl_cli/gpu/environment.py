@@ -31,22 +31,20 @@ import numpy as np
 
 from ..assets import skybox as sky_assets
 from ..assets.skybox import gl_face
-from ..compile.environment import SPECULAR_LEVELS
+from ..compile.environment import (  # what the cached data is: its sizes, samples, version
+    BASE_MAX,
+    IRRADIANCE_SIZE,
+    IRRADIANCE_SOURCE,
+    LUT_SAMPLES,
+    LUT_SIZE,
+    SPECULAR_LEVELS,
+    SPECULAR_SAMPLES,
+    SPECULAR_SIZE,
+)
 from ..renderlist import ProgramKey, RenderState
 from .mipmaps import _TO_LINEAR, float_chain, rgba_half
 
-#: Face size of the base radiance cube: at most this, else the largest power of two the source
-#: supports (an equirect's width / 4, a cube's face).
-BASE_MAX = 512
-SPECULAR_SIZE = 256
-SPECULAR_SAMPLES = 128
-IRRADIANCE_SIZE = 32
-IRRADIANCE_SOURCE = 16
-LUT_SIZE = 128
-LUT_SAMPLES = 4096
 FULLSCREEN = RenderState(depth_test=False, depth_write=False, cull="none")
-#: Part of every cache key: bump when anything above or the shaders' maths changes.
-PREFILTER_VERSION = 1
 
 
 @dataclass(frozen=True, eq=False)

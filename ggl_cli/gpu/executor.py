@@ -295,9 +295,8 @@ class Executor:
             return hit
         t0 = time.perf_counter()
         disk = self._env_disk()
-        from ..assets.envcache import content_key
-        key = content_key("environment", env.PREFILTER_VERSION,
-                          (form, str(env.SPECULAR_SIZE), str(env.SPECULAR_SAMPLES), *keys))
+        from ..compile.environment import environment_key
+        key = environment_key(form, keys)
         stored = disk.load(key) if disk is not None else None
         data = None
         if stored is not None:
@@ -328,15 +327,32 @@ class Executor:
             self._environments.popitem(last=False)
         return data
 
+    def _sky_levels(self, ref: SkyboxRef):
+        """A skybox's texture levels (``gpu/skybox_textures.SkyLevels``): from the disk cache, or
+        decoded, checked and filtered (then stored), so a second process does neither."""
+        from ..compile.environment import sky_key
+        from .skybox_textures import SkyLevels, prepare
+        disk = self._env_disk()
+        key = sky_key(ref.form, ref.keys)
+        stored = disk.load(key) if disk is not None else None
+        if stored is not None and "level0" in stored:
+            levels = tuple(stored[f"level{i}"] for i in range(len(stored)))
+            return SkyLevels(levels, source=ref.keys[0].rsplit("@", 1)[0])
+        from ..assets.skybox import load as load_sky
+        sky = prepare(load_sky(self.library, ref.form, ref.keys))
+        if disk is not None:
+            disk.store(key, {f"level{i}": a for i, a in enumerate(sky.levels)})
+        return sky
+
     def _brdf_lut(self, size: int) -> np.ndarray:
         if self._lut is not None and self._lut.shape[0] == size:
             return self._lut
         import time
         t0 = time.perf_counter()
-        from ..assets.envcache import content_key
+        from ..compile.environment import lut_key
         from . import environment as env
         disk = self._env_disk()
-        key = content_key("brdf-lut", env.PREFILTER_VERSION, (str(size), str(env.LUT_SAMPLES)))
+        key = lut_key(size)
         stored = disk.load(key) if disk is not None else None
         lut = stored.get("lut") if stored is not None else None
         if lut is None or lut.shape != (size, size, 2):
@@ -411,8 +427,7 @@ class Executor:
                 texture = res.textures.acquire(src, lambda key=src.key: self.library.image(key))
                 held.append(("textures", src))
             elif isinstance(src, SkyboxRef):
-                from ..assets.skybox import load as load_sky
-                texture = res.textures.acquire_skybox(src, lambda s=src: load_sky(self.library, s.form, s.keys))
+                texture = res.textures.acquire_skybox(src, lambda s=src: self._sky_levels(s))
                 held.append(("textures", src))
             elif isinstance(src, EnvironmentRef):
                 from .environment import upload

@@ -91,13 +91,16 @@ def mip_chain(pixels: np.ndarray, srgb: bool) -> list[np.ndarray]:
     return levels
 
 
-def upload_mipmaps(texture, pixels: np.ndarray, internal_format: int, srgb: bool) -> bool:
-    """Allocate and fill levels 1.. of ``texture`` (level 0 already holds ``pixels``).
-    Returns False when the GL entry points are unavailable (the caller then uses the GPU)."""
+def upload_mipmaps(texture, pixels: np.ndarray, internal_format: int, srgb: bool,
+                   levels: list[np.ndarray] | None = None) -> bool:
+    """Allocate and fill levels 1.. of ``texture`` (level 0 already holds ``pixels``; ``levels``:
+    its :func:`mip_chain` when already made). Returns False when the GL entry points are
+    unavailable (the caller then uses the GPU)."""
     gl = _gl()
     if gl is None:
         return False
-    levels = mip_chain(pixels, srgb)
+    if levels is None:
+        levels = mip_chain(pixels, srgb)
     gl["glActiveTexture"](GL_TEXTURE0)
     gl["glBindTexture"](GL_TEXTURE_2D, texture.glo)
     gl["glPixelStorei"](GL_UNPACK_ALIGNMENT, 1)

@@ -174,12 +174,12 @@ class TextureManager:
         return self.cache.acquire(ref, create)
 
     def acquire_skybox(self, ref: SkyboxRef, data_fn):
-        """The texture of a skybox (``data_fn()``: its :class:`~ggl_cli.assets.skybox.SkyboxData`),
+        """The texture of a skybox (``data_fn()``: its :class:`~ggl_cli.gpu.skybox_textures.SkyLevels`),
         in the same cache as the image textures: one per set of files and versions, shared
         by every scene that uses it."""
         def create():
-            from .skybox_textures import create as create_sky
-            return create_sky(self.ctx, data_fn())
+            from .skybox_textures import create_from_levels
+            return create_from_levels(self.ctx, data_fn())
         return self.cache.acquire(ref, create)
 
     def acquire_made(self, ref: EnvironmentRef | BrdfLutRef, create):
