@@ -385,3 +385,59 @@ def test_pbr_texture_maps(render_dict, tmp_path, maps):
     P = ground_points(EYE, TARGET, FOV)
     want = to_bytes(pbr_direct(P, np.array([0.0, 1.0, 0.0]), EYE, lights, want_mat, occlusion=occlusion, samples=48))
     assert_close(img, want, np.isfinite(P[..., 0]))
+
+
+def test_pbr_instanced_batch_equals_single_draws(render_dict):
+    """Identical pbr spheres batch into one instanced draw and shade like each drawn alone."""
+    from ggl_cli.compile import compile_frame
+    from ggl_cli.schema.validate import validate_scene
+    mat = {"base_color": [0.8, 0.3, 0.2], "metallic": 0.6, "roughness": 0.4}
+    spheres = [{"name": f"s{i}", "mesh": "sphere", "material": "m", "shading": "pbr", "position": [(i - 1) * 1.3, 0, 0]}
+               for i in range(3)]
+    base = {"ggl": 1, "output": linear_out(96, 48), "camera": {"position": [0, 0.5, 4.5]},
+            "lights": [LIGHTS[1], {"type": "ambient", "color": [0.2, 0.2, 0.2]}], "materials": {"m": mat}}
+    together = render_dict({**base, "objects": spheres})
+    from ggl_cli.assets.library import AssetLibrary
+    from ggl_cli.io.yamlmarks import Marks
+    parsed = validate_scene({**base, "objects": spheres}, Marks(), "s.yaml")
+    rl = compile_frame(parsed, AssetLibrary())
+    main = rl.pass_named("main")
+    assert [it.instances for it in main.items if it.mesh is not None] == [3]
+    alone = np.zeros_like(together)
+    for s in spheres:
+        alone = np.maximum(alone, render_dict({**base, "objects": [s]}))
+    assert np.abs(together.astype(int) - alone.astype(int)).max() <= 1
+
+
+def test_pbr_shadowed_light_adds_nothing(render_dict):
+    """In the shadow of a light a pbr surface keeps only its other light (here the ambient one)."""
+    mat = {"base_color": [0.7, 0.7, 0.7], "roughness": 0.6}
+    lights = [{"type": "directional", "direction": [1, -1, 0], "intensity": 2, "shadow": True},
+              {"type": "ambient", "color": [0.25, 0.25, 0.25]}]
+    scene = {"ggl": 1, "output": linear_out(64, 64),
+             "camera": {"type": "orthographic", "position": [0, 5, 0], "up": [0, 0, -1], "ortho_height": 4},
+             "lights": lights, "materials": {"m": mat},
+             "ground": {"size": 10, "material": "m", "shading": "pbr"},
+             "objects": [{"mesh": "cube", "material": "m", "position": [-0.5, 1.5, 0], "scale": [1, 0.2, 4]}]}
+    img = render_dict(scene).astype(int)
+    eye = [0, 5, 0]
+    lit = to_bytes(pbr_direct(np.array([-1.625, 0, 0]), np.array([0, 1.0, 0]), eye, lights, mat))
+    dark = to_bytes(pbr_direct(np.array([1.0625, 0, 0]), np.array([0, 1.0, 0]), eye, lights[1:], mat))
+    assert np.abs(img[32, 6] - lit).max() <= TOL                 # x = -1.6: in the light
+    assert np.abs(img[32, 49] - dark).max() <= TOL               # x = 1.06: the slab's shadow, ambient only
+    assert lit[0] - dark[0] > 50
+
+
+def test_pbr_is_fogged(render_dict):
+    """Fog blends a pbr surface like any other: f * C + (1 - f) * fog colour."""
+    mat = {"base_color": [0.6, 0.4, 0.2], "roughness": 0.7}
+    lights = [{"type": "ambient", "color": [0.5, 0.5, 0.5]}]
+    scene = {"ggl": 1, "output": linear_out(16, 16),
+             "camera": {"type": "orthographic", "position": [0, 4, 0], "up": [0, 0, -1], "ortho_height": 2},
+             "lights": lights, "materials": {"m": mat}, "fog": {"mode": "linear", "start": 0, "end": 10,
+                                                                "color": [0.1, 0.2, 0.9]},
+             "ground": {"size": 10, "material": "m", "shading": "pbr"}}
+    img = render_dict(scene).astype(int)
+    c = pbr_direct(np.zeros(3), np.array([0, 1.0, 0]), [0, 4, 0], lights, mat)
+    want = to_bytes(0.6 * c + 0.4 * np.array([0.1, 0.2, 0.9]))
+    assert np.abs(img[8, 8] - want).max() <= TOL
