@@ -547,6 +547,7 @@ def cache_info(root: Path | None = None) -> dict:
         "entries": len(entries),
         "entry_bytes": sum(f.size for f in entries),
         "old_format_entries": sum(f.kind == "old" for f in entries),
+        "texture_entries": sum(f.path.suffix == ".gglenv" for f in entries),   # environments, skies, the LUT
         "index_records": sum(f.kind == "index" for f in files),
         "leftover_temp_files": sum(f.kind == "temp" for f in files),
         "total_bytes": sum(f.size for f in files),

@@ -40,7 +40,7 @@ def _when(t: float | None) -> str:
 
 @app.command()
 def info(as_json: bool = typer.Option(False, "--json", help="print the figures as JSON")) -> None:
-    """Where the mesh cache is, what it holds, its size cap, its oldest and newest entry."""
+    """Where the cache is, what it holds (meshes, environments, skies), its size cap, its oldest and newest entry."""
     from ..assets.diskcache import ENV_MAX_MB, cache_info
     d = cache_info()
     if as_json:
@@ -52,6 +52,9 @@ def info(as_json: bool = typer.Option(False, "--json", help="print the figures a
         share += " (pruned at the next write)"
     from_ = f"{ENV_MAX_MB}" if d["max_from"] != "default" else f"default; set {ENV_MAX_MB} to change"
     entries = f"{d['entries']}"
+    if d["texture_entries"]:
+        entries += (f" ({d['entries'] - d['texture_entries']} meshes, {d['texture_entries']} prefiltered "
+                    "environments, sky textures and BRDF tables)")
     if d["old_format_entries"]:
         entries += f" ({d['old_format_entries']} from an older ggl, pruned first)"
     rows = [
