@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import os
 from collections import OrderedDict
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -278,6 +279,20 @@ class Executor:
         root = self.library.disk_cache.root if self.library.disk_cache is not None else None
         return EnvironmentDiskCache(root)
 
+    @contextmanager
+    def _prefiltering(self):
+        """Around a prefilter's own draws: the context current, the programs it acquires
+        (:meth:`_program_for`) released after it, the state applier's memory reset."""
+        self.make_current()
+        self._prefilter_programs = set()
+        try:
+            yield
+        finally:
+            self.state.reset()
+            for k in self._prefilter_programs:
+                self.resources.programs.release(k)
+            self._prefilter_programs = set()
+
     def _program_for(self, key):
         program = self.resources.programs.acquire(key)
         self._prefilter_programs.add(key)
@@ -309,14 +324,8 @@ class Executor:
                 data = None
         if data is None:
             kind, arrays = env.source_radiance(self.library, form, keys)
-            self.make_current()
-            self._prefilter_programs = set()
-            try:
+            with self._prefiltering():
                 data = env.prefilter(self.ctx, self._program_for, self.state, kind, arrays)
-            finally:
-                self.state.reset()
-                for k in self._prefilter_programs:
-                    self.resources.programs.release(k)
             self.environment_stats["prefiltered"] += 1
             if disk is not None:
                 disk.store(key, {**{f"specular{i}": a for i, a in enumerate(data.specular)},
@@ -335,7 +344,7 @@ class Executor:
         disk = self._env_disk()
         key = sky_key(ref.form, ref.keys)
         stored = disk.load(key) if disk is not None else None
-        if stored is not None and "level0" in stored:
+        if stored is not None and all(f"level{i}" in stored for i in range(len(stored))) and stored:
             levels = tuple(stored[f"level{i}"] for i in range(len(stored)))
             return SkyLevels(levels, source=ref.keys[0].rsplit("@", 1)[0])
         from ..assets.skybox import load as load_sky
@@ -356,14 +365,8 @@ class Executor:
         stored = disk.load(key) if disk is not None else None
         lut = stored.get("lut") if stored is not None else None
         if lut is None or lut.shape != (size, size, 2):
-            self.make_current()
-            self._prefilter_programs = set()
-            try:
+            with self._prefiltering():
                 lut = env.brdf_lut(self.ctx, self._program_for, self.state, size)
-            finally:
-                self.state.reset()
-                for k in self._prefilter_programs:
-                    self.resources.programs.release(k)
             if disk is not None:
                 disk.store(key, {"lut": lut})
         self._lut = lut
