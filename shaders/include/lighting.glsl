@@ -16,6 +16,8 @@ vec3 g_shadowed[RECEIVE_SHADOWS];
 #include "include/env.glsl"
 #endif
 
+#include "include/light_geometry.glsl"
+
 uniform vec3 u_mat_specular;
 uniform float u_mat_shininess;
 uniform vec3 u_mat_emissive;
@@ -37,36 +39,12 @@ vec3 shade(vec3 P, vec3 N, vec3 Ma, vec3 Md) {
     for (int s = 0; s < RECEIVE_SHADOWS; ++s) g_shadowed[s] = vec3(0.0);
 #elif defined(RECEIVE_SHADOWS)
     float vis[RECEIVE_SHADOWS];             // once per map, outside the light loop (cheaper on SIMD rasterisers)
-    vis[0] = shadow_visibility_of(0, P, N);
-#if RECEIVE_SHADOWS > 1
-    vis[1] = shadow_visibility_of(1, P, N);
-#endif
-#if RECEIVE_SHADOWS > 2
-    vis[2] = shadow_visibility_of(2, P, N);
-#endif
-#if RECEIVE_SHADOWS > 3
-    vis[3] = shadow_visibility_of(3, P, N);
-#endif
+    shadow_visibilities(P, N, vis);
 #endif
     for (int i = 0; i < u_light_count; ++i) {
         vec3 L;
-        float atten = 1.0;
-        float spot = 1.0;
-        if (u_light_type[i] == 1) {
-            L = -u_light_direction[i];
-        } else {
-            vec3 to_light = u_light_position[i] - P;
-            float d = length(to_light);
-            L = to_light / d;
-            vec3 k = u_light_attenuation[i];
-            atten = 1.0 / (k.x + k.y * d + k.z * d * d);
-            if (u_light_type[i] == 3) {
-                vec3 cone = u_light_cone[i];
-                float cos_theta = dot(u_light_direction[i], -L);
-                float t = clamp((cos_theta - cone.x) / (cone.y - cone.x), 0.0, 1.0);
-                spot = t > 0.0 ? (cone.z > 0.0 ? pow(t, cone.z) : 1.0) : 0.0;
-            }
-        }
+        float atten, spot;
+        light_geometry(i, P, L, atten, spot);
         float ndl = dot(N, L);
         vec3 C = u_light_color[i];
         vec3 diffuse = C * Md * max(ndl, 0.0);

@@ -11,6 +11,7 @@
 #if defined(ENVIRONMENT)
 #include "include/env.glsl"
 #endif
+#include "include/light_geometry.glsl"
 
 uniform sampler2D u_brdf_lut;           // (N.V, roughness) -> (A, B): F0 * A + B (gpu/environment.py)
 
@@ -85,34 +86,13 @@ vec3 pbr_shade(vec3 P, vec3 N, vec3 base, float metallic, float roughness, float
     vec3 total = occlusion * pbr_ambient(N, V, base, metallic, roughness);
 #ifdef RECEIVE_SHADOWS
     float vis[RECEIVE_SHADOWS];
-    vis[0] = shadow_visibility_of(0, P, N);
-#if RECEIVE_SHADOWS > 1
-    vis[1] = shadow_visibility_of(1, P, N);
-#endif
-#if RECEIVE_SHADOWS > 2
-    vis[2] = shadow_visibility_of(2, P, N);
-#endif
-#if RECEIVE_SHADOWS > 3
-    vis[3] = shadow_visibility_of(3, P, N);
-#endif
+    shadow_visibilities(P, N, vis);
 #endif
     for (int i = 0; i < u_light_count; ++i) {
         vec3 L;
-        float k = 1.0;                      // attenuation times cone (times shadow visibility)
-        if (u_light_type[i] == 1) {
-            L = -u_light_direction[i];
-        } else {
-            vec3 to_light = u_light_position[i] - P;
-            float d = length(to_light);
-            L = to_light / d;
-            vec3 c = u_light_attenuation[i];
-            k = 1.0 / (c.x + c.y * d + c.z * d * d);
-            if (u_light_type[i] == 3) {
-                vec3 cone = u_light_cone[i];
-                float t = clamp((dot(u_light_direction[i], -L) - cone.x) / (cone.y - cone.x), 0.0, 1.0);
-                k *= t > 0.0 ? (cone.z > 0.0 ? pow(t, cone.z) : 1.0) : 0.0;
-            }
-        }
+        float atten, spot;
+        light_geometry(i, P, L, atten, spot);
+        float k = atten * spot;             // times the shadow visibility below
         float NoL = dot(N, L);
         if (NoL <= 0.0) continue;
 #ifdef RECEIVE_SHADOWS

@@ -83,3 +83,17 @@ float shadow_visibility(int s, int kind, int n, vec3 P, vec3 N) {
 
 // Visibility through map s (a literal 0..3) with its kind and filter fixed at compile time.
 #define shadow_visibility_of(s, P, N) shadow_visibility(s, SHADOW_KIND_##s, SHADOW_TAPS_##s, P, N)
+
+// Every map's visibility at P (normal N), once per fragment, outside the light loops.
+void shadow_visibilities(vec3 P, vec3 N, out float vis[RECEIVE_SHADOWS]) {
+    vis[0] = shadow_visibility_of(0, P, N);
+#if RECEIVE_SHADOWS > 1
+    vis[1] = shadow_visibility_of(1, P, N);
+#endif
+#if RECEIVE_SHADOWS > 2
+    vis[2] = shadow_visibility_of(2, P, N);
+#endif
+#if RECEIVE_SHADOWS > 3
+    vis[3] = shadow_visibility_of(3, P, N);
+#endif
+}
