@@ -30,7 +30,10 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "assets"))
+sys.path.insert(0, str(ROOT / "benchmarks"))
 
+from bench_effects import frame_seconds  # noqa: E402
+from bench_effects import scene as effects_scene  # noqa: E402
 from make_assets import studio_hdr  # type: ignore[import-not-found]  # noqa: E402
 
 from ggl_cli.assets.hdr import write_hdr  # noqa: E402
@@ -39,36 +42,22 @@ from ggl_cli.schema.validate import parse_scene_file  # noqa: E402
 
 
 def scene(width: int, height: int, hdr: str, pbr: bool) -> dict:
-    objects = [{"name": f"ball{i}", "mesh": "sphere", "material": "red" if i % 2 else "blue",
-                "position": [(i % 4) * 1.6 - 2.4, 0.6, (i // 4) * -1.8 + 1.0], "scale": 1.1,
-                "shading": "pbr" if pbr else "blinn"} for i in range(12)]
-    objects.append({"name": "ring", "mesh": "torus", "material": "red", "position": [0, 1.8, -1],
-                    "shading": "pbr" if pbr else "blinn"})
-    data: dict = {
-        "ggl": 1,
-        "output": {"width": width, "height": height, "samples": 4, "background": [0.1, 0.1, 0.12]},
-        "camera": {"position": [0, 3.5, 7], "target": [0, 0.4, -1], "fov": 50},
-        "lights": [{"type": "ambient", "color": [0.15, 0.15, 0.18]},
-                   {"type": "directional", "direction": [-0.5, -1, -0.4]}],
-        "materials": {"red": {"diffuse": [0.7, 0.15, 0.1], "specular": [0.5, 0.5, 0.5], "metallic": 1.0,
-                              "roughness": 0.35},
-                      "blue": {"diffuse": [0.15, 0.3, 0.7], "specular": [0.5, 0.5, 0.5], "roughness": 0.6},
-                      "ground": {"diffuse": [0.6, 0.6, 0.55], "roughness": 0.8}},
-        "ground": {"size": 20, "material": "ground", "shading": "pbr" if pbr else "blinn"},
-        "objects": objects,
-    }
-    if pbr:
-        data["environment"] = {"source": hdr, "background": True}
-        data["output"]["tone_mapping"] = "pbr_neutral"
-    else:
+    """bench_effects' scene without fog or shadows: with the HDR as the sky (blinn), or in pbr
+    (the same materials with metallic / roughness) lit by the HDR as ``environment``."""
+    data = effects_scene(width, height, fog=False, shadow=False, skybox=None)
+    if not pbr:
         data["skybox"] = {"equirect": hdr}
+        return data
+    for obj in data["objects"]:
+        obj["shading"] = "pbr"
+    data["ground"]["shading"] = "pbr"
+    mats = data["materials"]
+    mats["red"].update(metallic=1.0, roughness=0.35)
+    mats["blue"]["roughness"] = 0.6
+    mats["ground"]["roughness"] = 0.8
+    data["environment"] = {"source": hdr, "background": True}
+    data["output"]["tone_mapping"] = "pbr_neutral"
     return data
-
-
-def frame_seconds(renderer: Renderer, parsed) -> float:
-    t = time.perf_counter()
-    renderer.render(parsed)
-    return time.perf_counter() - t
 
 
 def prefilter_times(scene_path: Path, cache: Path) -> tuple[float, float, float, float]:
