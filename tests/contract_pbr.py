@@ -25,6 +25,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from contract_lighting import light_geometry
 
 ROUGHNESS_MIN = 0.045   # the contract clamps roughness to [0.045, 1]
 NDOTV_MIN = 1e-4        # ... and N.V to at least 1e-4
@@ -104,27 +105,9 @@ def material_params(mat: dict):
 
 def light_terms(P: np.ndarray, lt: dict):
     """(C, L, att * cone) of one directional, point or spot light at points P (..., 3), as the
-    contract's "Lighting" section (and ``contract_lighting.py``) reads the scene dict."""
-    C = np.array(lt.get("color", [1, 1, 1]), np.float64) * lt.get("intensity", 1.0)
-    if lt["type"] == "directional":
-        d = np.array(lt["direction"], float)
-        L = np.broadcast_to(-d / np.linalg.norm(d), P.shape)
-        att = np.ones(P.shape[:-1])
-    else:
-        to_light = np.array(lt["position"], float) - P
-        dist = np.linalg.norm(to_light, axis=-1)
-        L = to_light / dist[..., None]
-        k = {"constant": 1.0, "linear": 0.0, "quadratic": 0.0, **lt.get("attenuation", {})}
-        att = 1.0 / (k["constant"] + k["linear"] * dist + k["quadratic"] * dist ** 2)
-    if lt["type"] == "spot":
-        d = np.array(lt["direction"], float)
-        d /= np.linalg.norm(d)
-        cos_theta = (-L * d).sum(-1)
-        co = math.cos(math.radians(lt.get("outer_cone", 45)) / 2)
-        ci = math.cos(math.radians(lt.get("inner_cone", 30)) / 2)
-        t = np.clip((cos_theta - co) / (ci - co), 0, 1)
-        att = att * t ** lt.get("exponent", 1.0)
-    return C, L, att
+    contract's "Lighting" section reads the scene dict (``contract_lighting.light_geometry``)."""
+    C, L, att, spot = light_geometry(np.asarray(P, np.float64), lt)
+    return np.asarray(C, np.float64), L, att * spot
 
 
 def pbr_direct(P, N, eye, lights, mat, ambient: bool = True, occlusion=1.0, samples: int = 32) -> np.ndarray:
