@@ -230,6 +230,11 @@ def _with_alpha(params: MaterialParams, library: AssetLibrary, opacity: float, c
                    alpha_channel=channel, blend=blend)
 
 
+def _map_ref(library: AssetLibrary, path: Path | None, srgb: bool) -> TextureRef | None:
+    """A pbr map's texture (linear unless ``srgb``), or None without a file."""
+    return None if path is None else TextureRef(key=library.image_key(path), srgb=srgb)
+
+
 def _params_from_scene(mat: m.Material, parsed: ParsedScene, library: AssetLibrary,
                        uv_scale: tuple[float, float] = (1.0, 1.0)) -> MaterialParams:
     tex: TextureRef | TargetRef | None = None
@@ -238,7 +243,7 @@ def _params_from_scene(mat: m.Material, parsed: ParsedScene, library: AssetLibra
     elif mat.texture is not None:
         tex = TextureRef(key=library.image_key(parsed.resolve(mat.texture)))
     def linear(path: str | None, srgb: bool = False) -> TextureRef | None:
-        return None if path is None else TextureRef(key=library.image_key(parsed.resolve(path)), srgb=srgb)
+        return _map_ref(library, None if path is None else parsed.resolve(path), srgb)
     params = MaterialParams(ambient=mat.ambient_color, diffuse=mat.diffuse, specular=mat.specular,
                             shininess=float(mat.shininess), emissive=mat.emissive, texture=tex, uv_scale=uv_scale,
                             base=mat.base, metallic=float(mat.metallic), roughness=float(mat.roughness),
@@ -257,7 +262,7 @@ def _params_from_mtl(mtl, library: AssetLibrary) -> MaterialParams:
         tex = TextureRef(key=library.image_key(Path(mtl.texture)), clamp=bool(mtl.texture_clamp))
 
     def linear(path: str | None, srgb: bool = False) -> TextureRef | None:
-        return None if not path else TextureRef(key=library.image_key(Path(path)), srgb=srgb)
+        return _map_ref(library, Path(path) if path else None, srgb)
     params = MaterialParams(ambient=tuple(mtl.ambient if mtl.ambient is not None else mtl.diffuse),
                             diffuse=tuple(mtl.diffuse), specular=tuple(mtl.specular),
                             shininess=float(mtl.shininess), emissive=tuple(mtl.emissive), texture=tex,
