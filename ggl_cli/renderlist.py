@@ -63,6 +63,7 @@ class RenderState:
     blend: Blend = "none"
     color_write: bool = True
     polygon_offset: tuple[float, float] = (0.0, 0.0)
+    front_face: Literal["ccw", "cw"] = "ccw"     # cw: a mirroring model matrix (glTF negative-determinant nodes)
 
 
 @dataclass(frozen=True)
@@ -82,6 +83,12 @@ class TextureRef:
     srgb: bool = True
     mipmaps: bool = True
     clamp: bool = False
+    #: glTF samplers: wrap (s, t) each "repeat", "clamp" or "mirror" (None: ``clamp`` says), and
+    #: GL filter names (min: nearest, linear or e.g. linear_mipmap_linear; mag: nearest or
+    #: linear; None: trilinear with anisotropy)
+    wrap: tuple[str, str] | None = None
+    min_filter: str | None = None
+    mag_filter: str | None = None
 
 
 @dataclass(frozen=True)
@@ -203,6 +210,10 @@ class MaterialParams:
     emissive_strength: float = 1.0
     roughness_texture: TextureRef | None = None   # MTL map_Pr: R multiplies roughness (linear)
     metallic_texture: TextureRef | None = None    # MTL map_Pm: R multiplies metallic (linear)
+    # glTF: the uv set the textures read (TEXCOORD_0 / _1) and a KHR_texture_transform with a
+    # rotation (a column-major 3x3, replacing uv_scale and uv_offset)
+    uv_set: int = 0
+    uv_matrix: tuple[float, ...] | None = None
 
     @property
     def transparent(self) -> bool:

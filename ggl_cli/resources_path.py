@@ -13,3 +13,11 @@ def data_dir(name: str) -> Path:
     if installed.is_dir():
         return installed
     return _PKG.parent / name
+
+
+def studio_hdr() -> Path:
+    """The neutral studio environment (``assets/hdr/studio.hdr``) that model files are shown in."""
+    installed = _PKG / "_data" / "hdr" / "studio.hdr"
+    if installed.is_file():
+        return installed
+    return _PKG.parent / "assets" / "hdr" / "studio.hdr"

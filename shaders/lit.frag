@@ -62,10 +62,17 @@ in vec3 v_shadowed[RECEIVE_SHADOWS];    // lit.vert: the shadowed lights' terms,
 #endif
 
 void main() {
+#ifdef POINTS
+    vec2 pc = gl_PointCoord * 2.0 - 1.0;   // round points: drop the square's corners
+    if (dot(pc, pc) > 1.0) discard;
+#endif
 #ifdef HAS_TEXTURE
     vec3 tex = texture(u_texture, v_uv).rgb;
 #else
     vec3 tex = vec3(1.0);
+#endif
+#ifdef UNLIT_IF_NO_NORMAL
+    vec3 unlit_tex = tex;
 #endif
 #if defined(TRANSPARENT) || defined(ALPHA_CUTOFF)
     float alpha = u_opacity;
@@ -140,6 +147,16 @@ void main() {
     vec3 N = normalize(v_normal);
     if (!gl_FrontFacing) N = -N;
     vec3 color = shade(v_world, N, u_mat_ambient * v_color, u_mat_diffuse * v_color);
+#endif
+#ifdef UNLIT_IF_NO_NORMAL
+    if (dot(v_normal, v_normal) < 1e-12) {     // points and lines without normals: their colour, unlit
+#if defined(PBR)
+        color = u_base_color * v_color * unlit_tex;
+#else
+        color = u_mat_diffuse * v_color * unlit_tex;
+#endif
+        tex = vec3(1.0);
+    }
 #endif
 #ifdef TRANSPARENT
     f_color = vec4(apply_fog(color * tex, v_world), alpha);   // blended: a * C + (1 - a) * behind

@@ -14,9 +14,22 @@ out vec4 v_tangent;
 #endif
 in mat4 in_model;          // per instance
 in mat3 in_normal_matrix;  // per instance: inverse-transpose of the model's 3x3
+#ifdef UV_SET_1
+in vec2 in_uv1;            // glTF TEXCOORD_1, when the material's textures read it
+#endif
+#ifdef SKINNED
+#include "include/skin.glsl"
+#endif
 
+#ifdef UV_TRANSFORM
+uniform mat3 u_uv_matrix;  // KHR_texture_transform (with rotation)
+#else
 uniform vec2 u_uv_scale;
 uniform vec2 u_uv_offset;
+#endif
+#ifdef POINTS
+uniform float u_point_size;   // pixels
+#endif
 uniform vec3 u_mat_ambient;
 uniform vec3 u_mat_diffuse;
 
@@ -33,14 +46,35 @@ out vec3 v_shadowed[RECEIVE_SHADOWS];   // per shadow map: its light's diffuse +
 #endif
 
 void main() {
+#ifdef SKINNED
+    mat4 skin = skin_matrix();
+    vec4 world = in_model * (skin * vec4(in_position, 1.0));
+    v_normal = in_normal_matrix * (transpose(inverse(mat3(skin))) * in_normal);
+#else
     vec4 world = in_model * vec4(in_position, 1.0);
-    v_world = world.xyz;
     v_normal = in_normal_matrix * in_normal;
+#endif
+    v_world = world.xyz;
 #ifdef HAS_NORMAL_MAP
     mat3 m3 = mat3(in_model);            // tangents follow the surface; a mirroring model flips w
+#ifdef SKINNED
+    m3 = m3 * mat3(skin);
+#endif
     v_tangent = vec4(m3 * in_tangent.xyz, determinant(m3) < 0.0 ? -in_tangent.w : in_tangent.w);
 #endif
-    v_uv = in_uv * u_uv_scale + u_uv_offset;
+#ifdef UV_SET_1
+    vec2 uv_in = in_uv1;
+#else
+    vec2 uv_in = in_uv;
+#endif
+#ifdef UV_TRANSFORM
+    v_uv = (u_uv_matrix * vec3(uv_in, 1.0)).xy;
+#else
+    v_uv = uv_in * u_uv_scale + u_uv_offset;
+#endif
+#ifdef POINTS
+    gl_PointSize = u_point_size;
+#endif
 #ifdef HAS_VERTEX_COLOR
     vec3 tint = in_color;
 #else

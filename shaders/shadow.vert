@@ -11,6 +11,20 @@ in vec3 in_color;
 in mat4 in_model;          // per instance
 in mat3 in_normal_matrix;  // per instance
 
+#ifdef SKINNED
+#include "include/skin.glsl"
+#endif
+#ifdef POINTS
+uniform float u_point_size;
+#endif
+
 void main() {
+#ifdef SKINNED
+    gl_Position = u_view_projection * (in_model * (skin_matrix() * vec4(in_position, 1.0)));
+#else
     gl_Position = u_view_projection * (in_model * vec4(in_position, 1.0));
+#endif
+#ifdef POINTS
+    gl_PointSize = u_point_size;
+#endif
 }

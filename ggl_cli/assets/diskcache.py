@@ -10,7 +10,8 @@ entry format, the rules for trusting an entry, and the size cap:
 - Each entry is one file ``<key[:2]>/<key>.gglmesh``: a JSON header (groups, mtllib records,
   the warnings the parse produced, the bounding sphere, where each array lies) followed by
   the raw little-endian arrays, each 64-byte aligned: the interleaved vertex array (position,
-  normal, uv[, colour]: the GPU layout) and the indices. A hit on a big entry (from
+  normal, uv, then the mesh's other streams: the GPU layout, named in the header) and the
+  indices (triangles, lines or points: the header's ``mode``). A hit on a big entry (from
   :data:`MMAP_MIN_BYTES`) memory-maps the file, so nothing is copied or decoded: the mesh's
   arrays are read-only views of the page cache (each map holds a file descriptor, so small
   entries are read instead).
@@ -60,7 +61,7 @@ import numpy as np
 from ..errors import Warnings
 from ..writers.atomic import atomic_file, write_bytes_atomic
 from .files import is_regular_file
-from .meshdata import MeshData, MeshGroup
+from .meshdata import MODE_WIDTH, VERTEX_STREAMS, MeshData, MeshGroup
 from .meshformat import MeshFormat
 
 CACHE_FORMAT = 2          # layout of the entry files themselves (1: .npz)
@@ -253,10 +254,17 @@ class MeshDiskCache:
         a = _arrays(header["arrays"], buf, header["size"])
         vtx, idx = a["vertices"], a["indices"]
         meta = header["meta"]
-        has_colors = bool(meta["colors"])
+        streams = meta.get("streams")
+        if streams is None:        # written before other streams existed: position normal uv [colour]
+            streams = [["positions", 3], ["normals", 3], ["uvs", 2]] + ([["colors", 3]] if meta["colors"] else [])
+        streams = [(str(name), int(width)) for name, width in streams]
+        mode = meta.get("mode", "triangles")
         n = vtx.shape[0]
-        ok = (vtx.dtype == np.float32 and vtx.ndim == 2 and vtx.shape[1] == (11 if has_colors else 8)
-              and idx.dtype == np.uint32 and idx.ndim == 2 and idx.shape[1] == 3)
+        ok = (vtx.dtype == np.float32 and vtx.ndim == 2 and vtx.shape[1] == sum(w for _, w in streams)
+              and [name for name, _ in streams[:3]] == ["positions", "normals", "uvs"]
+              and all(name in VERTEX_STREAMS for name, _ in streams)
+              and mode in MODE_WIDTH and idx.dtype == np.uint32 and idx.ndim == 2
+              and idx.shape[1] == MODE_WIDTH[mode])
         if not ok:
             raise ValueError("bad array shapes")
         if idx.size and int(idx.max()) >= n:
@@ -270,15 +278,15 @@ class MeshDiskCache:
             covered += g.count
         if covered != idx.shape[0]:
             raise ValueError("groups do not cover the triangles")
-        pos, nrm, uv = vtx[:, 0:3], vtx[:, 3:6], vtx[:, 6:8]
-        colors = vtx[:, 8:11] if has_colors else None
+        views = _stream_views(vtx, streams)
+        pos = views["positions"]
         (cx, cy, cz), radius = meta["sphere"]
         centre = (float(cx), float(cy), float(cz))
-        mesh = MeshData(positions=pos, normals=nrm, uvs=uv, indices=idx, colors=colors,
+        mesh = MeshData(**views, indices=idx, mode=mode,
                         groups=groups, materials={}, source=meta["source"],
                         source_positions=int(meta["source_positions"]),
                         sphere_memo=(pos, centre, float(radius)),
-                        vertex_memo=((pos, nrm, uv, colors), vtx))
+                        vertex_memo=(tuple(views.get(name) for name in VERTEX_STREAMS), vtx))
         links = [(int(line), str(text)) for line, text in meta["links"]]
         items = [(str(f), int(line), str(msg)) for f, line, msg in meta["warnings"]]
         return mesh, links, items, meta["source"]
@@ -288,6 +296,7 @@ class MeshDiskCache:
         meta = {
             "source": source, "source_positions": mesh.source_positions,
             "colors": mesh.colors is not None,
+            "streams": [list(x) for x in mesh.streams()], "mode": mesh.mode,
             "groups": [[g.material, g.start, g.count] for g in mesh.groups],
             "links": [list(x) for x in links], "warnings": [list(x) for x in items],
             "sphere": [[float(c) for c in centre], float(radius)],
@@ -322,12 +331,21 @@ def gpu_layout(mesh: MeshData) -> MeshData:
     freshly parsed mesh holds no more memory than before and needs no copy for the GPU."""
     centre, radius = mesh.bounding_sphere()
     vtx = mesh.vertex_array()
-    pos, nrm, uv = vtx[:, 0:3], vtx[:, 3:6], vtx[:, 6:8]
-    col = vtx[:, 8:11] if mesh.colors is not None else None
-    return replace(mesh, positions=pos, normals=nrm, uvs=uv, colors=col,
+    views = _stream_views(vtx, mesh.streams())
+    pos = views["positions"]
+    return replace(mesh, **views,
                    sphere_memo=(pos, (float(centre[0]), float(centre[1]), float(centre[2])),
                                 radius),
-                   vertex_memo=((pos, nrm, uv, col), vtx))
+                   vertex_memo=(tuple(views.get(name) for name in VERTEX_STREAMS), vtx))
+
+
+def _stream_views(vtx: np.ndarray, streams) -> dict[str, np.ndarray]:
+    """Column views of the interleaved vertex array, one per (name, width) stream in order."""
+    out, col = {}, 0
+    for name, width in streams:
+        out[name] = vtx[:, col:col + width]
+        col += width
+    return out
 
 
 # ---------------------------------------------------------------------- entry file layout

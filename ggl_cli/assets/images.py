@@ -18,6 +18,8 @@ which is the same pair of sides.
 
 from __future__ import annotations
 
+import io
+
 import warnings as _pywarnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -57,19 +59,24 @@ def _supported() -> str:
     return " ".join(SUPPORTED_IMAGE_EXTENSIONS)
 
 
-def load_image(path: str | Path, max_size: int = DEFAULT_MAX_SIZE) -> ImageData:
-    """Decode ``path`` to RGBA. Raises AssetError for every kind of bad file."""
+def load_image(path: str | Path, max_size: int = DEFAULT_MAX_SIZE, data: bytes | None = None) -> ImageData:
+    """Decode ``path`` to RGBA (or ``data``, an image held inside another file, which ``path``
+    then names in messages). Raises AssetError for every kind of bad file."""
     p = Path(path)
-    st = stat_asset_file(p, missing="image file not found", unreadable="cannot read image",
-                         directory="is a directory, not an image")
-    if st.st_size == 0:
-        raise AssetError.at(p, "image file is empty")
+    if data is None:
+        st = stat_asset_file(p, missing="image file not found", unreadable="cannot read image",
+                             directory="is a directory, not an image")
+        if st.st_size == 0:
+            raise AssetError.at(p, "image file is empty")
+    elif not data:
+        raise AssetError.at(p, "image is empty")
+    source = p if data is None else io.BytesIO(data)
     try:
         with _pywarnings.catch_warnings():
             _pywarnings.simplefilter("ignore", Image.DecompressionBombWarning)
             # "Corrupt EXIF data" and the like: the texture still decodes, and loads stay quiet
             _pywarnings.filterwarnings("ignore", category=UserWarning, module=r"PIL\.")
-            with Image.open(p, formats=_FORMATS) as img:
+            with Image.open(source, formats=_FORMATS) as img:
                 w, h = img.size
                 if w <= 0 or h <= 0:
                     raise AssetError.at(p, f"image has no pixels ({w}x{h})")
@@ -89,7 +96,7 @@ def load_image(path: str | Path, max_size: int = DEFAULT_MAX_SIZE) -> ImageData:
     except Image.DecompressionBombError as e:
         raise AssetError.at(p, f"image is too large to decode safely ({e})") from None
     except UnidentifiedImageError:
-        kind = _sniff(p)
+        kind = _sniff(p) if data is None else None
         if kind:
             raise AssetError.at(p, f"corrupt or truncated {kind} image") from None
         raise AssetError.at(p, "unknown image format; supported: " + _supported()) from None

@@ -23,6 +23,7 @@ import numpy as np
 from ..budget import budget_bytes as parse_budget
 from ..errors import AssetError, Warnings
 from .meshdata import MeshData
+from .models import GLTF_IMAGE_PREFIX, GLTF_MESH_PREFIX
 
 if TYPE_CHECKING:
     from .diskcache import MeshDiskCache
@@ -42,6 +43,8 @@ def key_path(key: str) -> Path:
 
 #: ``TANGENTS_PREFIX + mesh key``: that mesh with tangents (``MeshData.tangents``) in its vertex array.
 TANGENTS_PREFIX = "tangents:"
+#: ``FLAT_PREFIX + mesh key``: that mesh with every triangle flat (its own vertices, its face normal).
+FLAT_PREFIX = "flat:"
 BUDGET_ENV = "GGL_ASSET_CACHE_MB"
 DEFAULT_BUDGET_MB = 256.0
 
@@ -53,6 +56,9 @@ def budget_bytes(mb: float | None = None) -> int:
 
 def _nbytes(data) -> int:
     """The memory of a decoded mesh's or image's arrays (views of one array counted once)."""
+    if hasattr(data, "nodes") and hasattr(data, "meshes"):      # a glTF Document
+        from .models import document_bytes
+        return document_bytes(data)
     roots: dict[int, int] = {}
     arrays = [getattr(data, name, None) for name in ("positions", "normals", "uvs", "colors", "indices", "pixels",
                                                 "tangents")]
@@ -86,6 +92,7 @@ class AssetLibrary:
     stats: LibraryStats = field(default_factory=LibraryStats)
     _meshes: dict[str, MeshData] = field(default_factory=dict)
     _images: dict[str, object] = field(default_factory=dict)
+    _models: dict[str, object] = field(default_factory=dict)    # glTF Documents by file key
     _mesh_warnings: dict[str, list] = field(default_factory=dict)
     _mesh_deps: dict[str, list] = field(default_factory=dict)
     disk_cache: MeshDiskCache | None = None
@@ -129,8 +136,15 @@ class AssetLibrary:
 
             from .tangents import vertex_tangents
             base = self.mesh(key[len(TANGENTS_PREFIX):])
-            data = replace(base, tangents=vertex_tangents(base.positions, base.normals, base.uvs, base.indices),
-                           vertex_memo=None)
+            tangents = self._file_tangents(key[len(TANGENTS_PREFIX):], base)
+            if tangents is None:
+                tangents = vertex_tangents(base.positions, base.normals, base.uvs, base.indices)
+            data = replace(base, tangents=tangents, vertex_memo=None)
+        elif key.startswith(FLAT_PREFIX):           # smooth: false
+            from .facets import flat_shaded
+            data = flat_shaded(self.mesh(key[len(FLAT_PREFIX):]))
+        elif key.startswith(GLTF_MESH_PREFIX):       # one primitive of a glTF file
+            data = self._gltf_primitive(key)
         elif key.startswith("file:"):
             from .registry import load_mesh_file
             path = key_path(key[len("file:"):])
@@ -148,6 +162,49 @@ class AssetLibrary:
         self._touch("mesh", key)
         return data
 
+    def gltf(self, key: str):
+        """The glTF 2.0 / GLB file under file key ``key``: a :class:`~ggl_cli.assets.gltf.document.Document`."""
+        hit = self._models.get(key)
+        if hit is not None and any(file_key(Path(d)) != k for d, k in self._mesh_deps.get(key, ())):
+            hit = None                    # an external buffer or image changed
+        if hit is not None:
+            self._touch("model", key)
+            self.stats.mesh_hits += 1
+            return hit
+        from .gltf import load_gltf
+        first = len(self.warnings.items)
+        doc = load_gltf(key_path(key[len("file:"):]), self.warnings)
+        self.stats.mesh_loads += 1
+        self._models[key] = doc
+        self._mesh_warnings[key] = list(self.warnings.items[first:])
+        self._mesh_deps[key] = [(d, file_key(Path(d))) for d in doc.dependencies]
+        self._touch("model", key)
+        return doc
+
+    def _gltf_primitive(self, key: str) -> MeshData:
+        from .gltf.primitives import morphed, primitive_mesh
+        from .models import parse_primitive_key
+        fkey, mi, pi, weights = parse_primitive_key(key)
+        doc = self.gltf(fkey)
+        prim = doc.meshes[mi].primitives[pi]
+        material = None if prim.material is None else str(prim.material)
+        source = str(key_path(fkey[len("file:"):]))
+        if weights:
+            pos, nrm = morphed(prim, np.asarray(weights, np.float32))
+            return primitive_mesh(prim, source, material, pos, nrm)
+        return primitive_mesh(prim, source, material)
+
+    def _file_tangents(self, key: str, mesh: MeshData):
+        """A glTF primitive's own TANGENT attribute, when it has one that fits ``mesh``."""
+        if not key.startswith(GLTF_MESH_PREFIX):
+            return None
+        from .gltf.primitives import file_tangents
+        from .models import parse_primitive_key
+        fkey, mi, pi, weights = parse_primitive_key(key)
+        if weights:
+            return None
+        return file_tangents(self.gltf(fkey).meshes[mi].primitives[pi], mesh)
+
     def loaded_mesh(self, key: str) -> MeshData | None:
         """The mesh under ``key`` if it is loaded (no loading, no stats)."""
         return self._meshes.get(key)
@@ -162,7 +219,20 @@ class AssetLibrary:
     def image(self, key: str):
         """An 8-bit texture image: :class:`~ggl_cli.assets.images.ImageData`."""
         from .images import load_image
+        if key.startswith(GLTF_IMAGE_PREFIX):          # an image inside a glTF file
+            return self._decoded(key, lambda _p: self._gltf_image(key))
         return self._decoded(key, load_image)
+
+    def _gltf_image(self, key: str):
+        from .images import load_image
+        from .models import parse_image_key
+        fkey, index = parse_image_key(key)
+        doc = self.gltf(fkey)
+        img = doc.images[index]
+        where = f"{doc.path}: images[{index}]"
+        if img.path is not None:
+            return load_image(img.path)
+        return load_image(where, data=img.data or b"")
 
     def hdr_image(self, key: str):
         """A linear high-dynamic-range image (``.hdr``, ``.exr``): :class:`~ggl_cli.assets.hdr.HdrImage`."""
@@ -228,24 +298,25 @@ class AssetLibrary:
     def _idle(self, mesh_keys: Collection[str], image_keys: Collection[str]):
         """(kind, key, data) of the decoded meshes and images outside the given keys (built-ins are
         never idle)."""
-        for kind, store, keep in (("mesh", self._meshes, mesh_keys), ("image", self._images, image_keys)):
+        for kind, store, keep in (("mesh", self._meshes, mesh_keys), ("image", self._images, image_keys),
+                                  ("model", self._models, mesh_keys)):
             for k, v in store.items():
                 if k not in keep and not k.startswith("builtin:"):
                     yield kind, k, v
 
     def _store(self, kind: str) -> dict:
-        return self._meshes if kind == "mesh" else self._images
+        return {"mesh": self._meshes, "image": self._images, "model": self._models}[kind]
 
     def _forget(self, kind: str, key: str) -> None:
         del self._store(kind)[key]
         self._used.pop((kind, key), None)
-        if kind == "mesh":
+        if kind in ("mesh", "model"):
             self._mesh_deps.pop(key, None)
             self._mesh_warnings.pop(key, None)
 
     def _drop_stale(self) -> None:
         """Of several versions of one file, keep the most recently used."""
-        for kind in ("mesh", "image"):
+        for kind in ("mesh", "image", "model"):
             newest: dict[str, tuple[int, str]] = {}
             stale: list[str] = []
             for k in self._store(kind):

@@ -41,6 +41,12 @@ class MeshGroup:
     count: int
 
 
+#: MeshData's per-vertex arrays in vertex-buffer order (``vertex_array``); the first three always exist.
+VERTEX_STREAMS = ("positions", "normals", "uvs", "colors", "uvs1", "joints", "weights", "tangents")
+#: indices per element of each ``MeshData.mode``
+MODE_WIDTH = {"triangles": 3, "lines": 2, "points": 1}
+
+
 @dataclass(frozen=True, eq=False)
 class MeshData:
     """An indexed triangle mesh.
@@ -72,6 +78,23 @@ class MeshData:
     #: (N, 4) float32 unit tangents and handedness, or None: only meshes drawn with a normal
     #: map have them (``AssetLibrary.mesh("tangents:" + key)``); last in the vertex array.
     tangents: np.ndarray | None = None
+    #: what ``indices`` hold: "triangles" (M, 3), "lines" (M, 2) or "points" (M, 1); ``groups``
+    #: and ``MeshRef`` ranges count these elements
+    mode: str = "triangles"
+    #: glTF's extra vertex streams (None when absent): a second uv set (N, 2), and skinning:
+    #: joint indices (N, 4 * k) as float32 (exact below 2**24) and their weights (N, 4 * k)
+    uvs1: np.ndarray | None = None
+    joints: np.ndarray | None = None
+    weights: np.ndarray | None = None
+
+    def streams(self) -> tuple[tuple[str, int], ...]:
+        """(field name, floats per vertex) of the streams in :meth:`vertex_array`, in its order."""
+        out = []
+        for name in VERTEX_STREAMS:
+            arr = getattr(self, name)
+            if arr is not None:
+                out.append((name, int(arr.shape[1])))
+        return tuple(out)
 
     @property
     def vertex_count(self) -> int:
@@ -95,16 +118,17 @@ class MeshData:
         return np.array(memo[1], np.float32), memo[2]
 
     def vertex_array(self) -> np.ndarray:
-        """(N, 8) float32, C-contiguous: position, normal, uv per vertex ((N, 11) with colours,
-        then 4 more with tangents): the layout of the GPU vertex buffer (``renderlist.MESH_LAYOUT``).
+        """(N, 8) float32, C-contiguous: position, normal, uv per vertex, then the colours (3),
+        second uvs (2), joints and weights (4 * k each) and tangents (4) of meshes that have
+        them: the layout of the GPU vertex buffer (``renderlist.mesh_layout``).
 
         Built once per mesh; a mesh from the disk cache already has it (its ``positions``,
         ``normals``... are column views of the stored array), so no copy is made at all.
         """
-        parts = (self.positions, self.normals, self.uvs, self.colors, self.tangents)
+        parts = tuple(getattr(self, name) for name in VERTEX_STREAMS)
         memo = self.vertex_memo
-        if memo is None or any(a is not b for a, b in zip(memo[0], parts)) or (
-                len(memo[0]) < len(parts) and self.tangents is not None):
+        if memo is None or any(a is not b for a, b in zip(memo[0] + (None,) * (len(parts) - len(memo[0])),
+                                                            parts)):
             cols = [a for a in parts if a is not None]
             arr = np.ascontiguousarray(np.concatenate(cols, axis=1), dtype=np.float32)
             memo = (parts, arr)

@@ -57,15 +57,22 @@ def render(
                                          "scheduler, or local:N to start N local workers ('ggl[cluster]')"),
     shared: list[Path] = typer.Option([], "--shared", metavar="DIR", help="--scheduler: a folder every "
                                       "worker sees at the same path; files in it are read in place, not sent"),
+    size: str | None = typer.Option(None, "--size", metavar="WxH", help="a model file (.glb .gltf .obj .ply "
+                                    ".stl) as the scene: the image size [default: 640x480]"),
+    print_scene: bool = typer.Option(False, "--print-scene", help="a model file as the scene: print the "
+                                     "scene ggl uses for it (YAML to save and edit) and exit"),
 ) -> None:
-    """Render SCENE.yaml to a PNG, an animated scene to frames or a video (or several scenes into --out-dir)."""
+    """Render SCENE.yaml to a PNG, an animated scene to frames or a video (or several scenes into --out-dir).
+
+    A model file (.glb .gltf .obj .ply .stl) renders with no scene file: framed, PBR in a studio."""
     from .render_cmd import run_render
     if debug:                     # `ggl --debug render` or `ggl render --debug`
         set_debug(True)
     try:
         code = run_render(scenes, output, out_dir, jobs, stats, strict, not no_cache,
                           frame=frame, frames=frames, resume=resume, quiet=quiet,
-                          aov=aov, shot=shot, scheduler=scheduler, shared=tuple(shared))
+                          aov=aov, shot=shot, scheduler=scheduler, shared=tuple(shared),
+                          size=size, print_scene=print_scene)
     except GglError as exc:
         raise fail(exc) from None
     except typer.Exit:

@@ -31,10 +31,24 @@ def _disk_stats_line(renderer) -> str | None:
 def run_render(scenes: list[Path], output: str | Path | None, out_dir: Path | None, jobs: int, stats: bool,
                strict: bool, use_cache: bool, frame: int | None = None, frames: str | None = None,
                resume: bool = False, quiet: bool = False, aov: str | None = None, shot: str | None = None,
-               scheduler: str | None = None, shared: tuple[Path, ...] = ()) -> int:
+               scheduler: str | None = None, shared: tuple[Path, ...] = (), size: str | None = None,
+               print_scene: bool = False) -> int:
     from ..sequence.plan import check_suffix, is_still_output, plan_output
     from ..writers.aov import aov_option
     from ..writers.image import check_output_path
+    from ..io.model_scene import is_model_file, set_model_options
+    models = [s for s in scenes if is_model_file(s)]
+    if (size is not None or print_scene) and len(models) != len(scenes):
+        raise OptionError("--size and --print-scene apply to model files (.glb .gltf .obj .ply .stl); "
+                          "a scene file sets output.width and output.height itself")
+    if models:
+        animate = output is not None and not is_still_output(str(output))
+        set_model_options(size, animate)
+        if print_scene:
+            from ..io.model_scene import model_scene_text, parse_size
+            for s in models:
+                echo(model_scene_text(s, parse_size(size), animate).rstrip("\n"))
+            return 0
     aovs = aov_option(aov, None if output is None else str(output))     # before the scene is read
     if scheduler is not None or shared:      # --scheduler: the same outputs, rendered on a Dask cluster
         from ..cluster.run import check_options

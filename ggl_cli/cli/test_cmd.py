@@ -73,8 +73,13 @@ def test(
     no_flip: bool = typer.Option(False, "--no-flip", help="skip the FLIP metric in reports"),
     strict: bool = typer.Option(False, "--strict", help="treat asset warnings as errors"),
     no_cache: bool = typer.Option(False, "--no-cache", help="bypass the on-disk mesh cache"),
+    views: int = typer.Option(1, "--views", min=1, max=360, help="model files: golden-test N turntable "
+                              "views each (DIR/<model-stem>.frame_0000.png ...) instead of one"),
+    size: str | None = typer.Option(None, "--size", metavar="WxH", help="model files: the image size "
+                                    "[default: 640x480]"),
 ) -> None:
-    """Render scenes and compare them with golden images (exit 1 on any mismatch)."""
+    """Render scenes (or model files, each in its default scene) and compare them with golden
+    images (exit 1 on any mismatch)."""
     from ..errors import GglError, OptionError
     from .common import fail
 
@@ -87,6 +92,8 @@ def test(
                               strict=strict, use_cache=not no_cache,
                               blob_threshold=blob_threshold, blob_erode=blob_erode)
         files = expand_scenes(scenes)
+        from ..io.model_scene import set_model_options
+        set_model_options(size, False, views)
         with GoldenRunner(options) as runner:
             run = runner.run(files)
         for w in run.warnings:

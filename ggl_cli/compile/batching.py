@@ -59,9 +59,9 @@ def _transparent_items(b: FrameBuilder, kind: DrawKind, idx: np.ndarray, world: 
                        spheres: np.ndarray, eye: np.ndarray) -> list[DrawItem]:
     state = replace(kind.state, depth_write=False, blend="alpha")
     textures = surface_textures(kind.material, kind.program, b.environment)
-    uniforms = surface_uniforms(kind.material, kind.program, b.environment)
+    uniforms = surface_uniforms(kind.material, kind.program, b.environment) + kind.uniforms
     content = (kind.mesh.key, kind.mesh.first_triangle, kind.mesh.triangle_count, kind.program.defines,
-               repr(kind.material), repr(kind.layout))
+               repr(kind.material), repr(kind.layout), repr(kind.uniforms))
     out = []
     for i in idx.tolist():
         transforms = world[i:i + 1].astype(np.float32)
@@ -105,7 +105,8 @@ def batch(b: FrameBuilder, shown: np.ndarray) -> list[DrawItem]:
         items.append(DrawItem(names=_pick(b.names, idx), mesh=kind.mesh, program=kind.program, state=kind.state,
                               transforms=transforms, bounds=bounds, layout=kind.layout,
                               textures=surface_textures(kind.material, kind.program, b.environment),
-                              uniforms=surface_uniforms(kind.material, kind.program, b.environment),
+                              uniforms=surface_uniforms(kind.material, kind.program, b.environment)
+                              + kind.uniforms,
                               sort_key=(OPAQUE, kind.program.defines, mid, depth)))
     items.sort(key=lambda it: it.sort_key)
     transparent.sort(key=lambda it: it.sort_key)

@@ -27,6 +27,7 @@ from ..renderlist import (
     RenderState,
     ShadowMap,
     Target,
+    UniformValue,
     VertexLayout,
 )
 from ..schema.validate import ParsedScene
@@ -43,6 +44,10 @@ class DrawKind:
     material: MaterialParams
     state: RenderState
     layout: VertexLayout
+    #: what the vertex stage needs beyond the material, also in shadow passes: defines
+    #: (SKINNED, JOINT_COUNT, POINTS) and uniforms (the joint matrices, the point size)
+    vertex_defines: tuple[tuple[str, str], ...] = ()
+    uniforms: tuple[tuple[str, UniformValue], ...] = ()
 
 
 @dataclass(eq=False)

@@ -22,14 +22,14 @@ from __future__ import annotations
 from ..assets.library import AssetLibrary
 from ..renderlist import DrawItem, RenderList
 from ..schema.validate import ParsedScene
-from . import batching, ground, objects, output, particles, shadows, skybox
+from . import batching, gltf_objects, ground, objects, output, particles, shadows, skybox
 from .builder import FrameBuilder
 from .camera import camera_data
 from .evaluate import Instant, evaluate, frame_time
 from .materials import Materials
 
 #: Features that add rows or passes, in order (rows keep this order when batched).
-PRODUCERS = (objects.produce, ground.produce, skybox.produce, particles.produce)
+PRODUCERS = (objects.produce, gltf_objects.produce, ground.produce, skybox.produce, particles.produce)
 
 
 def compile_frame(parsed: ParsedScene, library: AssetLibrary, frame: int = 0,

@@ -116,6 +116,10 @@ def surface_program(shading: str, textured: bool, vertex_colors: bool,
         for j, (kind, taps) in enumerate(shadows):
             defines[f"SHADOW_KIND_{j}"] = str(kind)
             defines[f"SHADOW_TAPS_{j}"] = str(taps)
+    if material is not None and material.uv_matrix is not None:
+        defines["UV_TRANSFORM"] = "1"
+    if material is not None and material.uv_set == 1:
+        defines["UV_SET_1"] = "1"
     if material is not None and material.blend != "opaque":
         defines["TRANSPARENT" if material.transparent else "ALPHA_CUTOFF"] = "1"
         if material.alpha_texture is not None:
@@ -137,10 +141,12 @@ def _environment_uniforms(env: EnvironmentParams | None,
 def surface_uniforms(mat: MaterialParams, program: ProgramKey,
                      env: EnvironmentParams | None = None) -> tuple[tuple[str, UniformValue], ...]:
     """The per-draw uniforms of ``shaders/lit.*`` (an unlit program has no specular terms)."""
-    base: tuple[tuple[str, UniformValue], ...] = (
-        ("u_mat_ambient", mat.ambient), ("u_mat_diffuse", mat.diffuse),
-        ("u_uv_scale", mat.uv_scale), ("u_uv_offset", mat.uv_offset))
     defines = program.define_dict()
+    base: tuple[tuple[str, UniformValue], ...] = (("u_mat_ambient", mat.ambient), ("u_mat_diffuse", mat.diffuse))
+    if "UV_TRANSFORM" in defines and mat.uv_matrix is not None:
+        base += (("u_uv_matrix", np.asarray(mat.uv_matrix, np.float32).tobytes()),)
+    else:
+        base += (("u_uv_scale", mat.uv_scale), ("u_uv_offset", mat.uv_offset))
     if "TRANSPARENT" in defines or "ALPHA_CUTOFF" in defines:
         base += (("u_opacity", mat.opacity),)
         if "ALPHA_CUTOFF" in defines:

@@ -16,13 +16,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..assets.library import TANGENTS_PREFIX, AssetLibrary
+from ..assets.library import FLAT_PREFIX, TANGENTS_PREFIX, AssetLibrary
 from ..renderlist import MESH_LAYOUT, MESH_LAYOUT_COLORS, TANGENT_ATTRIBUTE, MeshRef, RenderState, VertexLayout
 from ..schema import models as m
 from ..schema.validate import ParsedScene
 from . import transforms as tf
 from .builder import DrawKind, FrameBuilder
 from .evaluate import ObjectTable
+from .gltf_objects import is_model, mode_extras, standin, with_defines
 from .materials import Materials, needs_tangents, surface_program
 from .shadows import shadow_signature
 
@@ -31,6 +32,8 @@ OPEN_MESHES = ("plane", "quad")     # single-sided geometry: draw both faces
 
 def _draw_kinds(obj: m.SceneObject, mesh_key: str, data, materials: Materials,
                 shadows: tuple[tuple[int, int], ...] = (), environment: bool = False) -> tuple[DrawKind, ...]:
+    if is_model(obj):                   # drawn node by node (gltf_objects.py)
+        return ()
     closed = obj.mesh not in OPEN_MESHES and obj.mesh in m.BUILTIN_MESHES
     state = RenderState(cull="back" if closed else "none")
     plain = MESH_LAYOUT_COLORS if data.colors is not None else MESH_LAYOUT
@@ -49,6 +52,12 @@ def _draw_kinds(obj: m.SceneObject, mesh_key: str, data, materials: Materials,
             key = TANGENTS_PREFIX + mesh_key
             layout = VertexLayout(vertex=plain.vertex + (TANGENT_ATTRIBUTE,))
             materials.library.mesh(key)
+        if data.mode != "triangles":                 # a point cloud (PLY without faces)
+            extra, vdefines, uniforms = mode_extras(data, obj.point_size)
+            out.append(DrawKind(MeshRef(key, g.start, g.count), with_defines(prog, extra, vdefines), params,
+                                RenderState(cull="none"), layout, vertex_defines=tuple(sorted(vdefines.items())),
+                                uniforms=tuple(uniforms)))
+            continue
         out.append(DrawKind(MeshRef(key, g.start, g.count), prog, params, state, layout))
     return tuple(out)
 
@@ -122,10 +131,19 @@ def placement(parsed: ParsedScene, library: AssetLibrary, table: ObjectTable) ->
     framing and the producer share one computation."""
     keys = []
     meshes = []
+    standins = parsed.memo.setdefault("gltf_standins", {})
     for obj in table.kind_objects:
         key = library.mesh_key(obj.mesh, parsed.base_dir)
         keys.append(key)
-        meshes.append(library.mesh(key))
+        if is_model(obj):               # a glTF scene: its rest-pose box
+            hit = standins.get((key, obj.gltf_scene))
+            if hit is None or hit[0] is not library.gltf(key):
+                hit = standins[(key, obj.gltf_scene)] = (library.gltf(key), standin(library, key, obj))
+            meshes.append(hit[1])
+        else:
+            if not obj.smooth and key.startswith("file:"):    # STL smooth: false: flat facets
+                key = keys[-1] = FLAT_PREFIX + key
+            meshes.append(library.mesh(key))
     memo = parsed.memo.get("placement")
     if (memo is not None and memo[0] is table and len(memo[1]) == len(meshes)
             and all(a is b for a, b in zip(memo[1], meshes))):

@@ -206,18 +206,23 @@ def _caster_items(b: FrameBuilder, rows: np.ndarray, world: np.ndarray, spheres:
     row_kinds = kind_ids[rows]
     for kid in sorted(set(row_kinds.tolist())):
         idx = rows[row_kinds == kid]
-        for key in dict.fromkeys((k.mesh, k.state.cull, k.layout) for k in b.kinds[int(kid)]):
+        for key in dict.fromkeys((k.mesh, k.state.cull, k.layout, k.state.front_face, k.vertex_defines,
+                                  k.uniforms) for k in b.kinds[int(kid)]):
             groups.setdefault(key, []).append(idx)
     items = []
-    for (mesh, cull, layout), parts in groups.items():
+    for (mesh, cull, layout, front, vdefines, uniforms), parts in groups.items():
         idx = np.sort(np.concatenate(parts))
         transforms = world[idx].astype(np.float32)
         bounds = spheres[idx].astype(np.float32)
         transforms.setflags(write=False)
         bounds.setflags(write=False)
-        items.append(DrawItem(names=tuple(b.names[i] for i in idx), mesh=mesh, program=SHADOW_PROGRAM,
-                              state=RenderState(cull=cull, color_write=False, polygon_offset=offset),
-                              transforms=transforms, bounds=bounds, layout=layout))
+        program = SHADOW_PROGRAM
+        if vdefines:
+            program = ProgramKey(program.shader, tuple(sorted(program.defines + vdefines)))
+        items.append(DrawItem(names=tuple(b.names[i] for i in idx), mesh=mesh, program=program,
+                              state=RenderState(cull=cull, color_write=False, polygon_offset=offset,
+                                                front_face=front),
+                              transforms=transforms, bounds=bounds, layout=layout, uniforms=uniforms))
         b.meshes.add(mesh.key)
     return tuple(items)
 

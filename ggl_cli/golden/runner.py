@@ -49,6 +49,7 @@ DEFAULT_REPORT_DIR = Path("ggl-report")
 # -- inputs -------------------------------------------------------------------------------
 
 def expand_scenes(inputs: Iterable[str | Path]) -> list[Path]:
+    from ..io.model_scene import is_model_file
     """Scene files from files and directories (a directory gives its ``*.yaml``, sorted).
 
     A path that does not exist is kept (it ends as a per-scene ``error``); a directory
@@ -60,8 +61,11 @@ def expand_scenes(inputs: Iterable[str | Path]) -> list[Path]:
         p = Path(raw)
         if p.is_dir():
             found = sorted({f for g in SCENE_GLOBS for f in p.glob(g) if f.is_file()})
+            if not found:                  # a folder of model files: each with its default scene
+                found = sorted(f for f in p.iterdir() if f.is_file() and is_model_file(f))
             if not found:
-                raise OptionError(f"{p}: directory has no scene files ({', '.join(SCENE_GLOBS)})")
+                raise OptionError(f"{p}: directory has no scene files ({', '.join(SCENE_GLOBS)}) "
+                                  "or model files (.glb .gltf .obj .ply .stl)")
             out.extend(found)
         else:
             out.append(p)

@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..assets.meshdata import MODE_WIDTH
 from ..errors import OptionError, RenderFailure
 from ..renderlist import BrdfLutRef, DrawItem, EnvironmentRef, Pass, RenderList, SkyboxRef, TextureRef, graph_problems
 from . import passdata, shader_source
@@ -35,6 +36,9 @@ from .refcache import IdleLru, budget_bytes
 from .resources import ResourceManager
 from .state import StateApplier
 from .targets import GpuTarget, TargetPool
+
+#: moderngl's draw modes (GL_TRIANGLES, GL_LINES, GL_POINTS) per ``MeshData.mode``
+_GL_MODES = {"triangles": 0x0004, "lines": 0x0001, "points": 0x0000}
 
 if TYPE_CHECKING:
     import moderngl
@@ -474,14 +478,17 @@ class Executor:
             vao = ctx.vertex_array(program, content, index_buffer=mesh.ibo, index_element_size=4)
             self.state.apply(item.state)
             count = item.mesh.triangle_count if item.mesh.triangle_count >= 0 else mesh.triangles
-            vao.render(vertices=count * 3, first=item.mesh.first_triangle * 3, instances=item.instances)
+            width = MODE_WIDTH[mesh.mode]
+            vao.render(_GL_MODES[mesh.mode], vertices=count * width, first=item.mesh.first_triangle * width,
+                       instances=item.instances)
         finally:
             if vao is not None:
                 vao.release()
             inst_buf.release()
         stats.draws += 1
         stats.instances += item.instances
-        stats.triangles += count * item.instances
+        if mesh.mode == "triangles":
+            stats.triangles += count * item.instances
 
     def _draw_procedural(self, item: DrawItem, program, stats: FrameStats) -> None:
         """``vertex_count`` vertices, once, or once per row of ``instance_data``."""

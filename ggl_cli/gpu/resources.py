@@ -67,7 +67,8 @@ class GpuMesh:
     ibo: moderngl.Buffer | None
     has_colors: bool
     triangles: int
-    components: int          # floats per vertex in ``vbo`` (position, normal, uv[, colour])
+    components: int          # floats per vertex in ``vbo`` (position, normal, uv[, colour]...)
+    mode: str = "triangles"  # MeshData.mode: what ``triangles`` counts (elements of 3, 2 or 1 indices)
 
     def release(self) -> None:
         for buf in (self.vbo, self.ibo):
@@ -127,7 +128,8 @@ class MeshManager:
             interleaved = data.vertex_array()          # the GPU layout; no copy for a cached mesh
             vbo = self.ctx.buffer(interleaved)
             ibo = self.ctx.buffer(np.ascontiguousarray(data.indices, np.uint32))
-            return GpuMesh(vbo, ibo, data.colors is not None, data.triangle_count, int(interleaved.shape[1]))
+            return GpuMesh(vbo, ibo, data.colors is not None, data.triangle_count, int(interleaved.shape[1]),
+                           data.mode)
         return self.cache.acquire(key, create)
 
     def release(self, key: str) -> None:
@@ -144,6 +146,42 @@ def _texture_bytes(ref, tex) -> int:          # ref: TextureRef, SkyboxRef, Envi
         w, h = tex.size
         return texture_bytes(w, h, True) * (1 if ref.form == "equirect" else 6)
     return texture_bytes(tex.width, tex.height, ref.mipmaps)
+
+
+#: GL filter enums by TextureRef filter name
+_GL_FILTERS = {"nearest": 0x2600, "linear": 0x2601, "nearest_mipmap_nearest": 0x2700,
+               "linear_mipmap_nearest": 0x2701, "nearest_mipmap_linear": 0x2702, "linear_mipmap_linear": 0x2703}
+_GL_TEXTURE_2D, _GL_WRAP = 0x0DE1, {"s": 0x2802, "t": 0x2803}
+_GL_MIRRORED_REPEAT = 0x8370
+_tex_parameteri = None
+
+
+def _mirror(tex, wrap: tuple[str, str]) -> None:
+    """GL_MIRRORED_REPEAT on the axes that ask for it: moderngl has no setting for it, so the
+    GL function is called directly (found through EGL or GLX); where neither can be found the
+    texture keeps GL_REPEAT."""
+    global _tex_parameteri
+    if _tex_parameteri is None:
+        import ctypes
+        fn = None
+        for lib, getter in (("libEGL.so.1", "eglGetProcAddress"), ("libGL.so.1", "glXGetProcAddressARB")):
+            try:
+                get = getattr(ctypes.CDLL(lib), getter)
+            except (OSError, AttributeError):
+                continue
+            get.restype = ctypes.c_void_p
+            get.argtypes = [ctypes.c_char_p]
+            addr = get(b"glTexParameteri")
+            if addr:
+                fn = ctypes.CFUNCTYPE(None, ctypes.c_uint, ctypes.c_uint, ctypes.c_int)(addr)
+                break
+        _tex_parameteri = fn or False
+    if not _tex_parameteri:
+        return
+    tex.use(0)
+    for axis, mode in zip("st", wrap):
+        if mode == "mirror":
+            _tex_parameteri(_GL_TEXTURE_2D, _GL_WRAP[axis], _GL_MIRRORED_REPEAT)
 
 
 class TextureManager:
@@ -165,11 +203,21 @@ class TextureManager:
                 if not upload_mipmaps(tex, pixels, fmt, ref.srgb):
                     tex.build_mipmaps()
                 tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
-                if self.anisotropy > 1.0:
+                if self.anisotropy > 1.0 and ref.min_filter is None:
                     tex.anisotropy = self.anisotropy
             else:
                 tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
-            tex.repeat_x = tex.repeat_y = not ref.clamp
+            if ref.min_filter is not None or ref.mag_filter is not None:
+                low = ref.min_filter or ("linear_mipmap_linear" if ref.mipmaps else "linear")
+                if not ref.mipmaps and "mipmap" in low:
+                    low = "linear"
+                tex.filter = (_GL_FILTERS[low], _GL_FILTERS[ref.mag_filter or "linear"])
+            if ref.wrap is None:
+                tex.repeat_x = tex.repeat_y = not ref.clamp
+            else:
+                tex.repeat_x, tex.repeat_y = (w != "clamp" for w in ref.wrap)
+                if "mirror" in ref.wrap:
+                    _mirror(tex, ref.wrap)
             return tex
         return self.cache.acquire(ref, create)
 

@@ -27,7 +27,7 @@ class StateApplier:
             return
         import moderngl
         ctx = self.ctx
-        flags = 0
+        flags = moderngl.PROGRAM_POINT_SIZE      # point draws set gl_PointSize (point_size)
         if state.depth_test:
             flags |= moderngl.DEPTH_TEST
         if state.cull != "none":
@@ -39,6 +39,7 @@ class StateApplier:
             ctx.depth_func = _DEPTH_FUNC[state.depth_func]
         if state.cull != "none":
             ctx.cull_face = state.cull
+        ctx.front_face = state.front_face
         if self.framebuffer is not None:
             self.framebuffer.depth_mask = state.depth_write
             if self.framebuffer.color_attachments:

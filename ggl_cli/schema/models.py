@@ -339,6 +339,16 @@ class SceneObject(Strict):
     cast_shadows: bool = True
     receive_shadows: bool = True
     fit: Fit | None = Field(None, description="scale (and place) the mesh to a size: {size, align}")
+    gltf_scene: Annotated[int, Field(ge=0)] | None = Field(
+        None, description="glTF: which of the file's scenes (default: the file's default scene)")
+    clip: str | Annotated[int, Field(ge=0)] | None = Field(
+        None, description="glTF: the animation to play, by name or index (none: no animation plays)")
+    clip_speed: Finite = Field(1.0, description="glTF: clip time = clip_start + clip_speed * scene time")
+    clip_start: Finite = Field(0.0, description="glTF: seconds into the clip at scene time 0")
+    clip_loop: bool = Field(True, description="glTF: wrap at the clip's end (false: hold the last pose)")
+    point_size: Annotated[float, Field(gt=0, le=256, allow_inf_nan=False)] = Field(
+        2.0, description="points (point clouds, glTF points): their diameter in pixels")
+    smooth: bool = Field(True, description="STL: smooth normals where triangles share vertices (false: flat facets)")
     children: list[SceneObject] = []
 
     @field_validator("mesh")
@@ -347,6 +357,13 @@ class SceneObject(Strict):
         if not v.strip():
             raise ValueError("mesh must not be empty")
         return v
+
+    @model_validator(mode="after")
+    def _gltf_shading(self) -> SceneObject:
+        """glTF objects are pbr unless the scene says otherwise."""
+        if "shading" not in self.model_fields_set and self.mesh.lower().endswith((".gltf", ".glb")):
+            self.shading = "pbr"
+        return self
 
 
 def iter_objects(objects: list[SceneObject], loc: tuple = ("objects",)):

@@ -89,11 +89,11 @@ def _semantic_diagnostics(scene: m.Scene, marks: Marks, path: Path) -> list[Diag
     from ..io.scene_files import declared_files
     for f in declared_files(scene, path.parent):
         if f.kind == "mesh":
-            from ..assets.registry_names import MESH_EXTENSIONS
+            from ..assets.registry_names import MODEL_EXTENSIONS
             suffix = f.path.suffix.lower()
-            if suffix not in MESH_EXTENSIONS:
+            if suffix not in MODEL_EXTENSIONS:
                 add(f.loc, f"unsupported mesh file type '{suffix or f.written}': supported are "
-                    + ", ".join(MESH_EXTENSIONS))
+                    + ", ".join(MODEL_EXTENSIONS))
                 continue
         if f.kind in ("skybox", "environment"):
             from ..assets.registry_names import ENVIRONMENT_EXTENSIONS
@@ -123,6 +123,11 @@ def _semantic_diagnostics(scene: m.Scene, marks: Marks, path: Path) -> list[Diag
                     f"duplicate object name '{obj.name}' (first used at {dotted_path(names[obj.name])})")
             else:
                 names[obj.name] = loc
+        gltf = obj.mesh.lower().endswith((".gltf", ".glb"))
+        for key in ("gltf_scene", "clip"):
+            if getattr(obj, key) is not None and not gltf:
+                add(loc + (key,), f"'{key}' needs a glTF model (a .gltf or .glb mesh), not '{obj.mesh}'",
+                    prefer_key=True)
         if not is_mesh_path(obj.mesh) and obj.mesh not in m.BUILTIN_MESHES:
             from .error_map import suggest
             add(loc + ("mesh",), f"unknown built-in mesh '{obj.mesh}'{suggest(obj.mesh, m.BUILTIN_MESHES)}: "
@@ -207,7 +212,17 @@ def validate_scene(data: Any, marks: Marks, path: Path | str, text: str = "") ->
     return ParsedScene(scene=scene, path=path, marks=marks, text=text)
 
 
-def parse_scene_file(path: Path | str) -> ParsedScene:
-    """Load and validate a scene file; raises :class:`SceneError` listing every problem."""
+def parse_scene_file(path: Path | str, size: tuple[int, int] | None = None, animate: bool = False) -> ParsedScene:
+    """Load and validate a scene file; raises :class:`SceneError` listing every problem.
+
+    A model file (``.glb``, ``.gltf``, ``.obj``, ``.ply``, ``.stl``) is its default scene
+    (``io/model_scene.py``: ``size`` and ``animate`` shape it), named after the model file."""
+    from ..io.model_scene import is_model_file
+    if is_model_file(path):
+        from ..io.model_scene import model_scene_text
+        from ..io.yamlmarks import load_yaml_text
+        text = model_scene_text(path, size, animate)
+        data, marks = load_yaml_text(text, str(path))
+        return validate_scene(data, marks, path, text)
     data, marks, text = load_yaml_with_marks(path)
     return validate_scene(data, marks, path, text)
