@@ -38,7 +38,7 @@ class ObjectTable:
     names: tuple[str, ...]
     parents: np.ndarray              # (n,) int64, -1 for a root
     kinds: tuple[tuple, ...]         # (mesh, material, shading, receive_shadows, smooth, point_size,
-                                     # gltf_scene) per object: how it is drawn
+                                     # gltf_scene, clip...) per object: how it is drawn
     objects: tuple[m.SceneObject, ...]
     kind_keys: tuple[tuple, ...]     # the distinct kinds, in order of first use
     kind_objects: tuple[m.SceneObject, ...]   # an object of each distinct kind (the last one)
@@ -102,7 +102,8 @@ def _table(scene: m.Scene) -> ObjectTable:
     except (TypeError, ValueError):        # some [x, y, z]
         scl = np.array([(v,) * 3 if isinstance(v, (int, float)) else v for v in scales], np.float64).reshape(n, 3)
     kinds = tuple(map(operator.attrgetter("mesh", "material", "shading", "receive_shadows", "smooth",
-                                          "point_size", "gltf_scene"), objs))
+                                          "point_size", "gltf_scene", "clip", "clip_speed", "clip_start",
+                                          "clip_loop"), objs))
     cast = np.fromiter((o.cast_shadows for o in objs), bool, n)
     representative = dict(zip(kinds, objs))
     index = {k: i for i, k in enumerate(representative)}

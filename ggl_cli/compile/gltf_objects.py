@@ -258,20 +258,27 @@ def _box_corners(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
 
 
-def standin(library: AssetLibrary, key: str, obj: m.SceneObject) -> MeshData:
+def standin(library: AssetLibrary, key: str, obj: m.SceneObject, t: float = 0.0,
+            info: ModelInfo | None = None) -> MeshData:
     """A stand-in mesh for placement, ``fit`` and framing: the eight corners of the model's
-    box in the file's space, in its rest pose (no clip)."""
+    box in the file's space, posed at scene time ``t`` (its clip, when ``info`` has one)."""
     from ..motion.clips import pose, scene_roots
     doc = library.gltf(key)
-    p = pose(doc, scene_roots(doc, obj.gltf_scene))
+    p = model_pose(info, obj, t) if info is not None else pose(doc, scene_roots(doc, obj.gltf_scene))
     pts = []
     for i in p.order:
         node = doc.nodes[i]
         if node.mesh is None:
             continue
+        weights = p.weights.get(i)
         for prim in doc.meshes[node.mesh].primitives:
             if not len(prim.positions):
                 continue
+            if prim.targets and weights is not None and np.any(weights[: len(prim.targets)] != 0):
+                from dataclasses import replace
+
+                from ..assets.gltf.primitives import morphed
+                prim = replace(prim, positions=morphed(prim, weights[: len(prim.targets)])[0])
             if node.skin is not None and prim.joints is not None and prim.weights is not None:
                 data = MeshData(positions=prim.positions, normals=prim.positions, uvs=prim.positions[:, :2],
                                 indices=np.zeros((0, 3), np.uint32), joints=prim.joints.astype(np.float32),
@@ -279,7 +286,7 @@ def standin(library: AssetLibrary, key: str, obj: m.SceneObject) -> MeshData:
                 world = _skinned_positions(data, _skin_rows(doc, node.skin, p.world))
                 pts.append(_box_corners(world.min(0), world.max(0)))
                 continue
-            local = prim.positions.astype(np.float64)
+            local = np.asarray(prim.positions, np.float64)
             corners = np.concatenate([_box_corners(local.min(0), local.max(0)), np.ones((8, 1))], axis=1)
             inst = _instances(node)
             for mat in ([p.world[i]] if inst is None else [p.world[i] @ im for im in inst]):
@@ -305,7 +312,7 @@ def produce(b: FrameBuilder) -> None:
     if not idx[1]:
         return
     from .objects import placement
-    p = placement(b.parsed, b.library, table)
+    p = placement(b.parsed, b.library, table, b.instant.time)
     shadows = shadow_signature(b.instant.lights)
     locs = b.parsed.memo.get("object_locs")
     if locs is None:

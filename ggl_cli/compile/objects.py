@@ -23,7 +23,7 @@ from ..schema.validate import ParsedScene
 from . import transforms as tf
 from .builder import DrawKind, FrameBuilder
 from .evaluate import ObjectTable
-from .gltf_objects import is_model, mode_extras, standin, with_defines
+from .gltf_objects import is_model, mode_extras, model_info, standin, with_defines
 from .materials import Materials, needs_tangents, surface_program
 from .shadows import shadow_signature
 
@@ -125,7 +125,7 @@ def _fit_matrices(parsed: ParsedScene, table: ObjectTable, meshes: tuple) -> lis
     return out
 
 
-def placement(parsed: ParsedScene, library: AssetLibrary, table: ObjectTable) -> Placement:
+def placement(parsed: ParsedScene, library: AssetLibrary, table: ObjectTable, t: float = 0.0) -> Placement:
     """Every object's model matrix and world bounding sphere (fit included), as the objects
     producer adds them. Memoised for the last (table, meshes) asked about, so
     framing and the producer share one computation."""
@@ -135,10 +135,14 @@ def placement(parsed: ParsedScene, library: AssetLibrary, table: ObjectTable) ->
     for obj in table.kind_objects:
         key = library.mesh_key(obj.mesh, parsed.base_dir)
         keys.append(key)
-        if is_model(obj):               # a glTF scene: its rest-pose box
-            hit = standins.get((key, obj.gltf_scene))
+        if is_model(obj):               # a glTF scene: its box, posed at t when a clip plays
+            info = model_info(parsed, library, obj, key) if obj.clip is not None else None
+            skey = (key, obj.gltf_scene, id(obj), t if info is not None else 0.0)
+            hit = standins.get(skey)
             if hit is None or hit[0] is not library.gltf(key):
-                hit = standins[(key, obj.gltf_scene)] = (library.gltf(key), standin(library, key, obj))
+                if len(standins) > 64:
+                    standins.clear()
+                hit = standins[skey] = (library.gltf(key), standin(library, key, obj, t, info))
             meshes.append(hit[1])
         else:
             if not obj.smooth and key.startswith("file:"):    # STL smooth: false: flat facets

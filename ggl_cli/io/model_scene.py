@@ -119,7 +119,9 @@ def model_scene_text(path: str | Path, size: tuple[int, int] | None = None, anim
         "  - {type: directional, direction: [-0.6, -1.0, -0.5], intensity: 3.14}",
         "objects:",
     ]
-    obj = f"  - {{name: model, mesh: {_quote(str(p))}, shading: pbr"
+    obj = f"  - {{name: model, mesh: {_quote(str(p))}"          # glTF: pbr by default (and its unlit materials)
+    if p.suffix.lower() not in (".gltf", ".glb"):
+        obj += ", shading: pbr"
     if animate and duration > 0:
         obj += ", clip: 0"
     lines.append(obj + "}")

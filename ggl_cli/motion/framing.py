@@ -115,7 +115,7 @@ def frame_instant(inst, parsed, library):
     table = inst.objects
     if len(table):
         from ..compile.objects import placement
-        spheres = placement(parsed, library, table).spheres
+        spheres = placement(parsed, library, table, inst.time).spheres
         if cam.frame != "all":
             spheres = spheres[subtree(table.parents, _roots(parsed, table, cam.frame))]
     else:

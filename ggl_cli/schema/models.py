@@ -362,7 +362,7 @@ class SceneObject(Strict):
     def _gltf_shading(self) -> SceneObject:
         """glTF objects are pbr unless the scene says otherwise."""
         if "shading" not in self.model_fields_set and self.mesh.lower().endswith((".gltf", ".glb")):
-            self.shading = "pbr"
+            object.__setattr__(self, "shading", "pbr")     # frozen: set while validating
         return self
 
 

@@ -166,6 +166,6 @@ def uv_matrix(t: TextureTransform | None) -> np.ndarray:
         return np.eye(3)
     c, s = np.cos(t.rotation), np.sin(t.rotation)
     translation = np.array([[1.0, 0.0, t.offset[0]], [0.0, 1.0, t.offset[1]], [0.0, 0.0, 1.0]])
-    rotation = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])   # GLSL mat3(c, s, 0, -s, c, 0, ...)
+    rotation = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])   # TextureTransformTest's markers say so
     scale = np.diag([t.scale[0], t.scale[1], 1.0])
     return _FLIP @ translation @ rotation @ scale @ _FLIP
