@@ -12,9 +12,17 @@ in vec3 in_position;
 in vec3 in_normal;
 in vec2 in_uv;
 in vec3 in_color;
+in vec4 in_tangent;
+#include "include/mesh_inputs.glsl"
 in mat4 in_model;          // per instance
 in mat3 in_normal_matrix;  // per instance: inverse-transpose of the model's 3x3
 
+#ifdef SKINNED
+#include "include/skin.glsl"
+#endif
+#ifdef POINTS
+uniform float u_point_size;
+#endif
 #ifdef ALPHA_CUTOFF
 uniform vec2 u_uv_scale;
 uniform vec2 u_uv_offset;
@@ -39,7 +47,15 @@ void main() {
     model[1][3] = 0.0;
     model[2][3] = 0.0;
     model[3][3] = 1.0;
+#ifdef SKINNED
+    mat4 skin = skin_matrix();
+    vec4 world = model * (skin * vec4(in_position, 1.0));
+#else
     vec4 world = model * vec4(in_position, 1.0);
+#endif
+#ifdef POINTS
+    gl_PointSize = u_point_size;
+#endif
 #ifdef ALPHA_CUTOFF
     v_uv = in_uv * u_uv_scale + u_uv_offset;
 #endif
@@ -47,7 +63,11 @@ void main() {
     v_eye_z = -(u_view * world).z;
 #endif
 #ifdef AOV_NORMAL
+#ifdef SKINNED
+    v_normal = in_normal_matrix * (transpose(inverse(mat3(skin))) * in_normal);
+#else
     v_normal = in_normal_matrix * in_normal;
+#endif
 #endif
     gl_Position = u_view_projection * world;
 }

@@ -14,9 +14,7 @@ out vec4 v_tangent;
 #endif
 in mat4 in_model;          // per instance
 in mat3 in_normal_matrix;  // per instance: inverse-transpose of the model's 3x3
-#ifdef UV_SET_1
-in vec2 in_uv1;            // glTF TEXCOORD_1, when the material's textures read it
-#endif
+#include "include/mesh_inputs.glsl"
 #ifdef SKINNED
 #include "include/skin.glsl"
 #endif

@@ -8,6 +8,8 @@ in vec3 in_position;
 in vec3 in_normal;
 in vec2 in_uv;
 in vec3 in_color;
+in vec4 in_tangent;
+#include "include/mesh_inputs.glsl"
 in mat4 in_model;          // per instance
 in mat3 in_normal_matrix;  // per instance
 

@@ -15,6 +15,8 @@ from typing import TYPE_CHECKING
 
 from ..errors import AssetError, Warnings
 from . import obj as _obj
+from . import ply as _ply
+from . import stl as _stl
 from .diskcache import MeshDiskCache
 from .meshdata import MeshData
 from .meshformat import MeshFormat
@@ -44,6 +46,26 @@ OBJ_FORMAT = MeshFormat(
     parser_version=lambda: _obj.PARSER_VERSION,
 )
 
+PLY_FORMAT = MeshFormat(
+    name="PLY",
+    extensions=(".ply",),
+    read=_ply.read_ply_bytes,
+    parse=_ply.parse_ply,
+    finish=_ply.finish_mesh,
+    dependencies=lambda path, data: [],
+    parser_version=lambda: _ply.PARSER_VERSION,
+)
+
+STL_FORMAT = MeshFormat(
+    name="STL",
+    extensions=(".stl",),
+    read=_stl.read_stl_bytes,
+    parse=_stl.parse_stl,
+    finish=_ply.finish_mesh,
+    dependencies=lambda path, data: [],
+    parser_version=lambda: _stl.PARSER_VERSION,
+)
+
 _MESH_FORMATS: dict[str, MeshFormat] = {}
 
 
@@ -53,6 +75,8 @@ def register_mesh_format(fmt: MeshFormat) -> None:
 
 
 register_mesh_format(OBJ_FORMAT)
+register_mesh_format(PLY_FORMAT)
+register_mesh_format(STL_FORMAT)
 assert set(_MESH_FORMATS) == set(MESH_EXTENSIONS), "registry_names.MESH_EXTENSIONS is stale"
 
 

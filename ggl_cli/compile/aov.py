@@ -58,9 +58,17 @@ def scene_colors(b: FrameBuilder, drawn: set[str]) -> dict[str, tuple[int, int, 
     return hit
 
 
+#: what the vertex stage of a draw needs in every pass (compile/gltf_objects.py)
+VERTEX_DEFINES = ("SKINNED", "JOINT_COUNT", "POINTS")
+VERTEX_UNIFORMS = ("u_joints", "u_point_size")
+
+
 def _program(aov: str, item: DrawItem) -> ProgramKey:
     defines = {"MAX_LIGHTS": str(MAX_LIGHTS), DEFINES[aov]: "1"}
     source = item.program.define_dict()
+    for key in VERTEX_DEFINES:             # skinned meshes and points are placed as in the colour pass
+        if key in source:
+            defines[key] = source[key]
     if "ALPHA_CUTOFF" in source:
         defines["ALPHA_CUTOFF"] = "1"
         for key in ("HAS_TEXTURE", "HAS_ALPHA_MAP"):
@@ -73,6 +81,7 @@ def _item(aov: str, item: DrawItem, near: float, far: float, transforms: np.ndar
     program = _program(aov, item)
     cutoff = ("ALPHA_CUTOFF", "1") in program.defines
     uniforms = tuple((n, v) for n, v in item.uniforms if n in ALPHA_UNIFORMS) if cutoff else ()
+    uniforms += tuple((n, v) for n, v in item.uniforms if n in VERTEX_UNIFORMS)
     if aov == "depth":
         uniforms += (("u_near", float(near)), ("u_far", float(far)))
     textures = tuple(t for t in item.textures if t.uniform in ALPHA_TEXTURES) if cutoff else ()

@@ -36,6 +36,24 @@ def compile_frame(parsed: ParsedScene, library: AssetLibrary, frame: int = 0,
                   aovs: tuple[str, ...] = ()) -> RenderList:
     """Frame ``frame`` of the scene; ``aovs`` (``writers.aov.AOV_NAMES``) adds their passes (``aov.py``)."""
     inst = evaluate(parsed, frame_time(parsed.scene, frame), frame)
+    if inst.camera.use is not None:    # a named camera, or a glTF file's
+        from dataclasses import replace as _replace
+
+        from .gltf_cameras import resolve
+        cam = resolve(inst.camera, parsed, library, inst.time)
+        if cam.rig is not None:
+            from ..motion.rigs import camera_at
+            cam = camera_at(cam, inst.time, parsed.scene.animation, inst.objects)
+        inst = _replace(inst, camera=cam)
+    extra = gltf_objects.file_lights(parsed, library, inst)
+    if extra:                          # KHR_lights_punctual: the files' lights join the scene's
+        from dataclasses import replace
+        inst = replace(inst, lights=tuple(inst.lights) + extra)
+        from ..renderlist import MAX_LIGHTS
+        if sum(lt.type != "ambient" for lt in inst.lights) > MAX_LIGHTS:
+            from ..errors import SceneError
+            raise SceneError(f"{parsed.path}: the scene's lights and its glTF files' lights (KHR_lights_punctual) "
+                             f"are more than {MAX_LIGHTS}")
     if inst.camera.frame is not None:
         from ..motion.framing import frame_instant
         inst = frame_instant(inst, parsed, library)

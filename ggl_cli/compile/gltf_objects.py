@@ -432,3 +432,48 @@ def _kind(b: FrameBuilder, obj: m.SceneObject, info: ModelInfo, material: int | 
                         front_face="cw" if det < 0 else "ccw")
     return DrawKind(MeshRef(key, 0, -1), prog, params, state, mesh_layout(data, tangents),
                     vertex_defines=tuple(sorted(vdefines.items())), uniforms=tuple(uniforms))
+
+
+def file_lights(parsed, library: AssetLibrary, inst) -> tuple:
+    """KHR_lights_punctual: the lights of the glTF objects' files at the instant, as scene
+    lights in world space (a light shines along its node's -Z). Point and spot lights fall
+    off with the inverse square of the distance (the extension's ``range`` cut-off is not
+    applied); a spot's cone angles are the extension's half angles doubled (scene cones are
+    whole angles). Intensities are used as given (candela, lux), like the Sample Viewer."""
+    table = inst.objects
+    idx = [i for i, obj in enumerate(table.objects) if is_model(obj)]
+    if not idx:
+        return ()
+    from .objects import placement
+    p = placement(parsed, library, table, inst.time)
+    out = []
+    for i in idx:
+        obj = table.objects[i]
+        key = p.mesh_keys[int(table.kind_index[i])]
+        info = model_info(parsed, library, obj, key)
+        if not info.doc.lights:
+            continue
+        ps = model_pose(info, obj, inst.time)
+        for n in ps.order:
+            node = info.doc.nodes[n]
+            if node.light is None:
+                continue
+            lt = info.doc.lights[node.light]
+            w = p.model[i] @ ps.world[n]
+            pos = tuple(float(x) for x in w[:3, 3])
+            d = w[:3, :3] @ np.array([0.0, 0.0, -1.0])
+            norm = float(np.linalg.norm(d))
+            direction = tuple(float(x) for x in (d / norm if norm > 0 else np.array([0.0, 0.0, -1.0])))
+            common = {"color": tuple(float(c) for c in lt.color), "intensity": float(lt.intensity)}
+            if lt.type == "directional":
+                out.append(m.DirectionalLight(type="directional", direction=direction, **common))
+            elif lt.type == "point":
+                out.append(m.PointLight(type="point", position=pos, attenuation=m.Attenuation(
+                    constant=0.0, linear=0.0, quadratic=1.0), **common))
+            else:
+                outer = min(179.0, max(1e-3, 2.0 * float(np.degrees(lt.outer_cone))))
+                inner = min(outer - 1e-3, 2.0 * float(np.degrees(lt.inner_cone)))
+                out.append(m.SpotLight(type="spot", position=pos, direction=direction, inner_cone=max(0.0, inner),
+                                       outer_cone=outer, attenuation=m.Attenuation(constant=0.0, linear=0.0,
+                                                                                   quadratic=1.0), **common))
+    return tuple(out)

@@ -48,11 +48,20 @@ from .overlay import encode_color
 TARGET_PREFIX = "target:"     # the resolved image of target T is "target:T"; its own passes "view:T...."
 
 
+def _named(scene: m.Scene, name: str) -> m.Camera:
+    """A named camera: one of ``cameras:``, else a glTF file's (resolved by :func:`view_instant`)."""
+    cam = scene.cameras.get(name)
+    return cam if cam is not None else m.Camera(use=name)
+
+
 def view_instant(b: FrameBuilder, camera: m.Camera, width: int, height: int, samples: int,
                  background) -> Instant:
     """The main view's instant seen by ``camera`` (its rig placed, its framing applied) at
     ``width`` x ``height`` with ``samples`` and ``background``."""
     inst = b.instant
+    if camera.use is not None:
+        from .gltf_cameras import resolve
+        camera = resolve(camera, b.parsed, b.library, inst.time)
     if camera.rig is not None:
         from ..motion.rigs import camera_at
         camera = camera_at(camera, inst.time, b.parsed.scene.animation, inst.objects)
@@ -124,7 +133,7 @@ def _target_views(b: FrameBuilder, compile_view: CompileView) -> tuple[list[str]
         t = scene.targets[name]
         samples = t.samples if t.samples is not None else out.samples
         visiting.append(name)
-        vb, items = _compile(b, compile_view, scene.cameras[t.camera], t.width, t.height, samples, t.background,
+        vb, items = _compile(b, compile_view, _named(scene, t.camera), t.width, t.height, samples, t.background,
                              f"view:{name}.")
         views[name] = (vb, items)
         deps[name] = sampled_targets(vb, items)
@@ -158,7 +167,7 @@ def produce(b: FrameBuilder, items: list[DrawItem], compile_view: CompileView) -
     insets = []
     for i, inset in enumerate(scene.insets):
         x, y, w, h = inset.rect
-        vb, vitems = _compile(b, compile_view, scene.cameras[inset.camera], w, h, out.samples, inset.background,
+        vb, vitems = _compile(b, compile_view, _named(scene, inset.camera), w, h, out.samples, inset.background,
                               f"inset{i}.")
         insets.append((i, inset, vb, vitems))
 

@@ -131,7 +131,8 @@ def build_shot_scene(master: ParsedScene, k: int) -> ParsedScene:
         "width": out.width, "height": out.height, "samples": out.samples, "color_space": out.color_space})}
     replaced = shot.camera is not None
     if isinstance(shot.camera, str):
-        update["camera"] = base.cameras[shot.camera]
+        named = base.cameras.get(shot.camera)      # else a glTF file's camera, resolved when compiled
+        update["camera"] = named if named is not None else m.Camera(use=shot.camera)
     elif shot.camera is not None:
         update["camera"] = shot.camera
     anim = base.animation

@@ -162,13 +162,15 @@ class Camera(Strict):
         "sphere fills the view (and aim at its centre)"))
     frame_margin: float = Field(1.1, ge=1.0, le=100.0, allow_inf_nan=False, description=(
         "frame: the bounding sphere's radius is scaled by this (1: touching the view's edges)"))
+    use: str | None = Field(None, description=(
+        "be a named camera: one of cameras:, or a glTF object's camera <object>/<camera name or index>"))
 
     @model_validator(mode="after")
     def _check(self) -> Camera:
         if self.far <= self.near:
             raise ValueError(f"far ({self.far}) must be greater than near ({self.near})")
         if self.position is None:
-            if self.rig is None and self.frame is None:
+            if self.rig is None and self.frame is None and self.use is None:
                 raise ValueError("camera.position is required (unless a rig or frame places the camera)")
             return self
         d = [a - b for a, b in zip(self.target, self.position)]

@@ -166,6 +166,14 @@ def _semantic_diagnostics(scene: m.Scene, marks: Marks, path: Path) -> list[Diag
 
     if cam.rig is not None and cam.rig.type == "follow":
         check_object(cam.rig.object, ("camera", "rig", "object"), "follow rig")
+    if cam.use is not None and cam.use not in scene.cameras:
+        owner = cam.use.rsplit("/", 1)[0] if "/" in cam.use else None
+        model = next((o for o, _ in m.iter_objects(scene.objects) if o.name == owner), None)
+        if model is None or not model.mesh.lower().endswith((".gltf", ".glb")):
+            from .error_map import suggest
+            add(("camera", "use"), f"unknown camera '{cam.use}'{suggest(cam.use, scene.cameras)}: use a name "
+                "from cameras: or <object>/<camera> of a glTF object "
+                f"(cameras: {', '.join(sorted(scene.cameras)) or 'none defined'})")
     if scene.cameras or scene.targets or scene.insets or any(
             (mt.texture or "").startswith(m.TARGET_PREFIX) for mt in scene.materials.values()):
         from .views import problems as view_problems

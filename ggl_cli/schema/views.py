@@ -30,7 +30,12 @@ def problems(scene: m.Scene, add: Callable[..., None], check_object: Callable[[s
     from .error_map import suggest
     cameras = scene.cameras
 
+    models = {o.name for o, _ in m.iter_objects(scene.objects)
+              if o.name is not None and o.mesh.lower().endswith((".gltf", ".glb"))}
+
     def check_camera(name: str, loc: Loc, what: str) -> None:
+        if "/" in name and name.rsplit("/", 1)[0] in models:     # a glTF file's camera: checked when compiled
+            return
         if name not in cameras:
             known = ", ".join(sorted(cameras)) or "none defined"
             add(loc, f"{what}: unknown camera '{name}'{suggest(name, cameras)} (cameras: {known})")

@@ -3,12 +3,7 @@
 // a vertex is moved by the weighted sum of its joints' matrices (JOINTS_0/WEIGHTS_0, and
 // JOINTS_1/WEIGHTS_1 when SKINNED is 8).
 
-in vec4 in_joints0;
-in vec4 in_weights0;
-#if SKINNED > 4
-in vec4 in_joints1;
-in vec4 in_weights1;
-#endif
+// The including vertex shader declares in_joints0/1 and in_weights0/1 (include/mesh_inputs.glsl).
 uniform vec4 u_joints[3 * JOINT_COUNT];
 
 mat4 joint_matrix(float j) {
