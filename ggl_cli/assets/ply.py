@@ -845,7 +845,8 @@ def _face_triangles(p: Path, t: _Table, n: int, warnings: Warnings) -> np.ndarra
         c = uni.shape[1]
         if c == 3 and uni.dtype.kind in "iu":       # the usual case: one contiguous check
             tris = uni.astype(np.uint32)           # negative indices wrap to >= 2**31
-            return tris
+            if not tris.size or int(tris.max()) < n:
+                return tris
         _check_indices(t, lambda k: k // c, uni, n, 0)
         if c == 3:
             return uni.astype(np.uint32)

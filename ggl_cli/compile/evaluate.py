@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import operator
 from collections.abc import Mapping
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from itertools import chain
 from typing import TYPE_CHECKING, Any
 
@@ -67,6 +67,8 @@ class Instant:
     skybox: m.Skybox | None = None
     fog: m.Fog | None = None
     particles: tuple[Emitter, ...] = ()
+    #: tracks on glTF nodes: object name -> node name -> {position | rotation | scale: value}
+    nodes: Mapping[str, Mapping[str, Mapping[str, tuple]]] = field(default_factory=dict)
 
 
 def _flatten(objects) -> tuple[list[str], list[int], list]:
@@ -210,6 +212,7 @@ def evaluate(parsed: ParsedScene, t: float, frame: int = 0) -> Instant:
     camera, lights, materials = scene.camera, tuple(scene.lights), scene.materials
     systems = emitters(parsed)
     tracks = tracks_of(parsed)
+    nodes: dict[str, dict[str, dict[str, tuple]]] = {}
     if tracks:
         from ..motion.tracks import sample
         by_kind: dict[str, list[tuple[tr.Compiled, np.ndarray]]] = {}
@@ -217,6 +220,10 @@ def evaluate(parsed: ParsedScene, t: float, frame: int = 0) -> Instant:
             by_kind.setdefault(track.target.kind, []).append((track, sample(track, t)))
         if "objects" in by_kind:
             table = _apply_objects(table, by_kind["objects"])
+        if "nodes" in by_kind:
+            for track, v in by_kind["nodes"]:
+                vec = _vec(v) if len(v) >= 3 else (float(v[0]),) * 3      # a uniform scale: one number
+                nodes.setdefault(track.target.name, {}).setdefault(track.target.node, {})[track.target.key] = vec
         cam_update = {track.target.key: _value(track, v) for track, v in by_kind.get("camera", ())}
         rig_update = {track.target.key: _value(track, v) for track, v in by_kind.get("rig", ())}
         if rig_update and camera.rig is not None:
@@ -248,4 +255,4 @@ def evaluate(parsed: ParsedScene, t: float, frame: int = 0) -> Instant:
         camera = camera_at(camera, t, scene.animation, table)
     return Instant(time=t, frame=frame, output=scene.output, camera=camera, lights=lights,
                    materials=materials, ground=scene.ground, objects=table,
-                   skybox=scene.skybox, fog=scene.fog, particles=systems)
+                   skybox=scene.skybox, fog=scene.fog, particles=systems, nodes=nodes)

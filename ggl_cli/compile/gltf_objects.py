@@ -174,13 +174,75 @@ def model_info(b_parsed, library: AssetLibrary, obj: m.SceneObject, key: str, lo
     return out
 
 
-def model_pose(info: ModelInfo, obj: m.SceneObject, t: float):
+def model_pose(info: ModelInfo, obj: m.SceneObject, t: float, tracks=None):
+    """The model's pose at scene time ``t``: its clip, then the scene's tracks on its nodes
+    (``tracks``: node name -> {position, rotation (Euler degrees), scale}) replacing parts of
+    those nodes' transforms."""
     from ..motion.clips import animated, clip_time, pose
-    values = None
+    values: dict = {}
     if info.clip is not None:
         ct = clip_time(obj.clip_start + obj.clip_speed * t, info.duration, obj.clip_loop)
         values = animated(info.doc.animations[info.clip], ct)
+    if tracks:
+        values = {k: dict(v) for k, v in values.items()}
+        for node_name, keys in tracks.items():
+            n = node_index(info.doc, node_name)
+            if n is None:
+                names = ", ".join(sorted({nd.name for nd in info.doc.nodes}))
+                raise SceneError(f"{obj.name}: {Path(info.doc.path).name} has no node '{node_name}' "
+                                 f"(nodes: {names})")
+            here = values.setdefault(n, {})
+            node = info.doc.nodes[n]
+            if node.matrix is not None and not here:       # animate a matrix node from its decomposition
+                here.update(_decompose(node.matrix))
+            for key, value in keys.items():
+                if key == "position":
+                    here["translation"] = np.asarray(value, np.float64)
+                elif key == "rotation":
+                    here["rotation"] = _euler_quaternion(value)
+                else:
+                    here["scale"] = np.asarray(value, np.float64)
     return pose(info.doc, info.roots, values)
+
+
+def node_index(doc: Document, name: str) -> int | None:
+    """A node by its name (the first of that name), or by its index written as a number."""
+    for i, node in enumerate(doc.nodes):
+        if node.name == name:
+            return i
+    if name.isdigit() and int(name) < len(doc.nodes):
+        return int(name)
+    return None
+
+
+def _euler_quaternion(degrees) -> np.ndarray:
+    """(x, y, z, w) of the scene's Euler rotation R = Rz Ry Rx (degrees)."""
+    from ..motion.tracks import quaternion
+    w, x, y, z = (float(c) for c in quaternion(np.asarray(degrees, np.float64)))
+    return np.array([x, y, z, w])
+
+
+def _decompose(matrix: np.ndarray) -> dict[str, np.ndarray]:
+    """T, R (quaternion x y z w), S of an affine matrix without shear."""
+    mat = np.asarray(matrix, np.float64)
+    t = mat[:3, 3].copy()
+    s = np.linalg.norm(mat[:3, :3], axis=0)
+    r = mat[:3, :3] / np.where(s > 0, s, 1.0)
+    if np.linalg.det(r) < 0:
+        s[0], r[:, 0] = -s[0], -r[:, 0]
+    w = np.sqrt(max(0.0, 1.0 + r[0, 0] + r[1, 1] + r[2, 2])) / 2.0
+    if w > 1e-6:
+        q = np.array([(r[2, 1] - r[1, 2]) / (4 * w), (r[0, 2] - r[2, 0]) / (4 * w), (r[1, 0] - r[0, 1]) / (4 * w), w])
+    else:                               # a half turn: from the largest diagonal
+        i = int(np.argmax(np.diag(r)))
+        j, k = (i + 1) % 3, (i + 2) % 3
+        v = np.zeros(4)
+        v[i] = np.sqrt(max(0.0, 1.0 + r[i, i] - r[j, j] - r[k, k])) / 2.0
+        v[j] = (r[j, i] + r[i, j]) / (4 * v[i])
+        v[k] = (r[k, i] + r[i, k]) / (4 * v[i])
+        v[3] = (r[k, j] - r[j, k]) / (4 * v[i])
+        q = v
+    return {"translation": t, "rotation": q / np.linalg.norm(q), "scale": s}
 
 
 def _instances(node) -> np.ndarray | None:
@@ -328,8 +390,8 @@ def produce(b: FrameBuilder) -> None:
 def _add_model(b: FrameBuilder, row: int, obj: m.SceneObject, info: ModelInfo, model: np.ndarray,
                shadows) -> None:
     doc = info.doc
-    ps = model_pose(info, obj, b.instant.time)
     name = b.instant.objects.names[row]
+    ps = model_pose(info, obj, b.instant.time, b.instant.nodes.get(name))
     cast = bool(b.instant.objects.cast[row])
     env = b.environment is not None
     mats = b.parsed.memo.setdefault("gltf_materials", {})

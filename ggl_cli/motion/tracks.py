@@ -72,10 +72,11 @@ KINDS = ("objects", "camera", "lights", "materials", "particles")
 
 @dataclass(frozen=True)
 class Target:
-    kind: str            # objects | camera | rig | lights | materials | particles
+    kind: str            # objects | nodes | camera | rig | lights | materials | particles
     name: str            # the object/light/material/system name ("" for the camera and its rig)
     key: str
     value_kind: tuple
+    node: str = ""       # nodes: the glTF node's name (or index) in object ``name``'s file
 
 
 @dataclass(frozen=True, eq=False)
@@ -127,6 +128,15 @@ def resolve_target(scene: m.Scene, text: str) -> Target | str:
     name, key = ".".join(parts[1:-1]), parts[-1]
     known = _names(scene)[kind]
     noun = {"objects": "object", "lights": "light", "materials": "material", "particles": "particle system"}[kind]
+    if kind == "objects" and name not in known:      # objects.<glTF object>.<node>.<key>
+        inner = parts[1:-1]
+        for k in range(len(inner) - 1, 0, -1):
+            owner = ".".join(inner[:k])
+            if owner in known and known[owner].mesh.lower().endswith((".gltf", ".glb")):
+                if key not in OBJECT_KEYS:
+                    return (f"'{text}': a glTF node has no animatable key '{key}'{suggest(key, OBJECT_KEYS)} "
+                            f"(keys: {', '.join(OBJECT_KEYS)})")
+                return Target("nodes", owner, key, OBJECT_KEYS[key], node=".".join(inner[k:]))
     if name not in known:
         listing = ", ".join(sorted(known)) or "none named"
         return f"'{text}': unknown {noun} '{name}'{suggest(name, known)} ({kind}: {listing})"
@@ -214,7 +224,7 @@ def problems(scene: m.Scene) -> list[tuple[tuple, str]]:
         if isinstance(target, str):
             out.append((here + ("target",), target))
             continue
-        if tr.interpolation == "slerp" and not (target.kind == "objects" and target.key == "rotation"):
+        if tr.interpolation == "slerp" and not (target.kind in ("objects", "nodes") and target.key == "rotation"):
             out.append((here + ("interpolation",),
                         f"slerp interpolates rotations: use it on objects.<name>.rotation, not '{tr.target}'"))
         previous = None
