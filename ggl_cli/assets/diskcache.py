@@ -282,7 +282,7 @@ class MeshDiskCache:
         pos = views["positions"]
         (cx, cy, cz), radius = meta["sphere"]
         centre = (float(cx), float(cy), float(cz))
-        mesh = MeshData(**views, indices=idx, mode=mode,
+        mesh = MeshData(**views, indices=idx, mode=mode,  # type: ignore[arg-type]
                         groups=groups, materials={}, source=meta["source"],
                         source_positions=int(meta["source_positions"]),
                         sphere_memo=(pos, centre, float(radius)),
@@ -333,7 +333,7 @@ def gpu_layout(mesh: MeshData) -> MeshData:
     vtx = mesh.vertex_array()
     views = _stream_views(vtx, mesh.streams())
     pos = views["positions"]
-    return replace(mesh, **views,
+    return replace(mesh, **views,  # type: ignore[arg-type]
                    sphere_memo=(pos, (float(centre[0]), float(centre[1]), float(centre[2])),
                                 radius),
                    vertex_memo=(tuple(views.get(name) for name in VERTEX_STREAMS), vtx))

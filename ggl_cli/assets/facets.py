@@ -36,10 +36,10 @@ def _cross(positions: np.ndarray, idx: list[np.ndarray], dtype: type,
     million triangles about 2.5x faster than gathering (M, 3, 3) float64 corner arrays,
     mostly by sparing the page faults of fresh temporaries."""
     m = len(idx[0])
-    cols = [np.ascontiguousarray(positions[:, k], dtype) for k in range(3)]
+    cols: list[np.ndarray] = [np.ascontiguousarray(positions[:, k], dtype) for k in range(3)]
     out = [np.empty(m, np.float64) for _ in range(3)]
-    bufs = np.empty((3, 3, min(chunk, max(m, 1))), dtype)
-    tmp = np.empty((2, bufs.shape[2]), dtype)
+    bufs: np.ndarray = np.empty((3, 3, min(chunk, max(m, 1))), dtype)
+    tmp: np.ndarray = np.empty((2, bufs.shape[2]), dtype)
     for s in range(0, m, chunk):
         e = min(s + chunk, m)
         a, u, v = bufs[:, :, :e - s]

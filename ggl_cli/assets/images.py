@@ -19,7 +19,6 @@ which is the same pair of sides.
 from __future__ import annotations
 
 import io
-
 import warnings as _pywarnings
 from dataclasses import dataclass
 from pathlib import Path

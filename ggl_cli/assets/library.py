@@ -305,7 +305,8 @@ class AssetLibrary:
                     yield kind, k, v
 
     def _store(self, kind: str) -> dict:
-        return {"mesh": self._meshes, "image": self._images, "model": self._models}[kind]
+        stores: dict[str, dict] = {"mesh": self._meshes, "image": self._images, "model": self._models}
+        return stores[kind]
 
     def _forget(self, kind: str, key: str) -> None:
         del self._store(kind)[key]

@@ -448,6 +448,36 @@ class _Walker:
             else:
                 steps.append((_size(pr.type), None, 0))
         self.steps = steps
+        #: (bytes before the count, item size, bytes after the list) of rows with one list
+        #: whose count is a uchar (the usual face list, with or without other properties)
+        self.uchar_list: tuple[int, int, int] | None = None
+        lists = [i for i, pr in enumerate(el.props) if pr.count_type]
+        if len(lists) == 1 and el.props[lists[0]].count_type == "u1":
+            k = lists[0]
+            self.uchar_list = (sum(size for size, _, _ in steps[:k]), steps[k][2],
+                               sum(size for size, _, _ in steps[k + 1:]))
+
+    def uchar_rows(self, p: int, r: int, k: int, starts: np.ndarray, counts: np.ndarray) -> int:
+        """Walk ``k`` rows of a one-uchar-list element from offset ``p`` (row ``r``): fill
+        their ``starts`` and ``counts``; returns the offset after them."""
+        assert self.uchar_list is not None
+        pre, isize, post = self.uchar_list
+        d = self.data
+        ss: list[int] = []
+        cc: list[int] = []
+        try:
+            for _ in range(k):
+                c = d[p + pre]
+                ss.append(p)
+                cc.append(c)
+                p += pre + 1 + c * isize + post
+        except IndexError:        # at row r + len(ss); the one before may be what overran
+            raise self.truncated(r + len(ss) - (1 if ss and p > self.end else 0)) from None
+        if p > self.end:
+            raise self.truncated(r + k - 1)
+        starts[r:r + k] = ss
+        counts[r:r + k] = cc
+        return p
 
     def row(self, p: int, r: int) -> tuple[tuple[int, ...], int]:
         counts = []
@@ -517,15 +547,17 @@ def _scan_lists(p: Path, data: bytes, buf: np.ndarray, fmt: str, el: _Element, o
             continue
         block = 256
         if j < 16:                                 # short runs: walk rows in Python a while
-            k = min(n - r, 1024)
-            ss: list[int] = []
-            cc: list[tuple[int, ...]] = []
-            for t in range(r, r + k):
-                cs, q = walk.row(pos, t)
-                ss.append(pos)
-                cc.append(cs)
-                pos = q
-            if k:
+            k = min(n - r, 4096)
+            if k and walk.uchar_list is not None:
+                pos = walk.uchar_rows(pos, r, k, starts, counts[list_idx[0]])
+            elif k:
+                ss: list[int] = []
+                cc: list[tuple[int, ...]] = []
+                for t in range(r, r + k):
+                    cs, q = walk.row(pos, t)
+                    ss.append(pos)
+                    cc.append(cs)
+                    pos = q
                 starts[r:r + k] = ss
                 arr = np.asarray(cc, np.int64).reshape(k, len(list_idx))
                 for col, i in enumerate(list_idx):
@@ -568,9 +600,13 @@ def line_table(text: bytes) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     starts[0] = 0
     starts[1:] = ends[:-1] + 1
     ws = (buf == 32) | (buf == 10)
-    trans = ~ws
-    trans[1:] &= ws[:-1]
-    return starts, ends, np.add.reduceat(trans, starts, dtype=np.int64)
+    first = ~ws
+    first[1:] &= ws[:-1]                        # the first character of every word
+    before = np.searchsorted(np.flatnonzero(first), ends)      # words before each newline
+    words = np.empty(len(ends), np.int64)
+    words[0] = before[0]
+    np.subtract(before[1:], before[:-1], out=words[1:])
+    return starts, ends, words
 
 
 def _read_ascii(p: Path, data: bytes, h: _Header, warnings: Warnings) -> dict[str, _Table]:
@@ -585,7 +621,7 @@ def _read_ascii(p: Path, data: bytes, h: _Header, warnings: Warnings) -> dict[st
             continue
         lines = body.rows[cursor:cursor + n]
         if len(lines) < n:
-            last = int(len(body.starts)) + body.first_line - 1
+            last = len(body.starts) + body.first_line - 1
             raise AssetError.at(p, f"truncated file: it ends after {len(lines)} of the {n} "
                                    f"'{el.name}' rows the header declares", line=last)
         cursor += n
@@ -610,7 +646,8 @@ def _ascii_element(p: Path, body: _AsciiBody, el: _Element, lines: np.ndarray) -
                                 line=int(row_lines[r]))
     region = body.text[int(body.starts[lines[0]]):int(body.ends[lines[-1]])]
     total = int(ntok.sum())
-    vals = parse_numbers(region, total)
+    integers = all(pr.type[0] != "f" for pr in el.props)
+    vals = parse_numbers(region, total, integers)
     if vals is None:
         vals = _slow_numbers(p, body, el, lines)
     n = len(lines)
@@ -652,15 +689,70 @@ def _ascii_element(p: Path, body: _AsciiBody, el: _Element, lines: np.ndarray) -
     return _AsciiRows(p, el, vals, pos, counts, row_lines)
 
 
-def parse_numbers(text: bytes, total: int) -> np.ndarray | None:
-    """The ``total`` numbers of ``text`` by one ``np.fromstring``, or None if it stumbles."""
+def parse_numbers(text: bytes, total: int, integers: bool = False) -> np.ndarray | None:
+    """The ``total`` numbers of ``text`` (whitespace-separated), or None if they are not
+    that: int64 when ``integers`` and every number is an integer, else float64.
+
+    Tried fastest first: integers by ``np.fromstring`` (ten times faster than floats), then
+    decimals without exponents by :func:`_decimals`, then ``np.fromstring`` of floats.
+    """
+    if integers:
+        ints = _fromstring(text, np.int64)
+        if ints is not None and len(ints) == total:
+            return ints
+    vals = _decimals(text, total)
+    if vals is None:
+        vals = _fromstring(text, np.float64)
+    return vals if vals is not None and len(vals) == total else None
+
+
+def _fromstring(text: bytes, dtype: type) -> np.ndarray | None:
     try:
         with _pywarnings.catch_warnings():
             _pywarnings.simplefilter("ignore")
-            vals = np.fromstring(text, sep=" ")
+            return np.fromstring(text, dtype=dtype, sep=" ")
     except ValueError:
         return None
-    return vals if len(vals) == total else None
+
+
+_NOT_DECIMAL = re.compile(rb"[^0-9 \n.+-]")
+
+
+def _decimals(text: bytes, total: int) -> np.ndarray | None:
+    """Numbers written as decimals (``-0.25``, ``3``, ``.5``; no exponent, no nan) parsed as
+    integers with the point taken out and divided by 10**decimals, token by token: about
+    four times faster than float parsing and bit-identical to it (an integer below 2**53
+    divided by an exact power of ten rounds exactly as strtod does). None when the text is
+    not of that shape."""
+    if total == 0 or _NOT_DECIMAL.search(text) is not None:
+        return None
+    arr = np.frombuffer(text, np.uint8)
+    ws = (arr == 32) | (arr == 10)
+    last = ~ws
+    last[:-1] &= ws[1:]                         # the last character of every token
+    ends = np.flatnonzero(last)
+    if len(ends) != total:
+        return None
+    dots = np.flatnonzero(arr == 46)
+    places = np.zeros(total, np.int64)
+    if len(dots):
+        tok = np.searchsorted(ends, dots)       # the token each point is in
+        if (np.diff(tok) == 0).any():           # two points in one token
+            return None
+        places[tok] = ends[tok] - dots
+        if int(places.max()) > 22:
+            return None
+    ints = _fromstring(text.translate(None, b".") if len(dots) else text, np.int64)
+    if ints is None or len(ints) != total or (total and int(np.abs(ints).max()) >= 2 ** 53):
+        return None
+    vals = ints / np.power(10.0, places)
+    zero = np.flatnonzero(ints == 0)
+    if len(zero):                               # "-0.0" is -0.0, as strtod has it
+        first = ~ws
+        first[1:] &= ws[:-1]
+        minus = arr[np.flatnonzero(first)[zero]] == 45
+        vals[zero[minus]] = -0.0
+    return vals
 
 
 def _slow_numbers(p: Path, body: _AsciiBody, el: _Element, lines: np.ndarray) -> np.ndarray:
@@ -755,15 +847,15 @@ def _build(p: Path, tables: dict[str, _Table], warnings: Warnings) -> MeshData:
             _finite(vt, normals, "normal")
             break
     uvs = np.zeros((n, 2), np.float32)
-    for names in _UVS:
-        got = _columns(vt, names)
+    for pair in _UVS:
+        got = _columns(vt, pair)
         if got is not None:
             uvs = got[0]
             _finite(vt, uvs, "texture coordinate")
             break
     colors = None
-    for names in _COLOURS:
-        got = _columns(vt, names)
+    for triple in _COLOURS:
+        got = _columns(vt, triple)
         if got is not None:
             colors, types = got
             _finite(vt, colors, "colour")

@@ -33,10 +33,10 @@ def run_render(scenes: list[Path], output: str | Path | None, out_dir: Path | No
                resume: bool = False, quiet: bool = False, aov: str | None = None, shot: str | None = None,
                scheduler: str | None = None, shared: tuple[Path, ...] = (), size: str | None = None,
                print_scene: bool = False) -> int:
+    from ..io.model_scene import is_model_file, set_model_options
     from ..sequence.plan import check_suffix, is_still_output, plan_output
     from ..writers.aov import aov_option
     from ..writers.image import check_output_path
-    from ..io.model_scene import is_model_file, set_model_options
     models = [s for s in scenes if is_model_file(s)]
     if (size is not None or print_scene) and len(models) != len(scenes):
         raise OptionError("--size and --print-scene apply to model files (.glb .gltf .obj .ply .stl); "

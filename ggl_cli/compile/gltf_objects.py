@@ -96,7 +96,7 @@ def _texture(library: AssetLibrary, fkey: str, doc: Document, info: TextureInfo 
 def material_params(library: AssetLibrary, fkey: str, doc: Document, mat: Material | None) -> MaterialParams:
     """A glTF material as MaterialParams (None: the specification's default material)."""
     mat = mat or Material(name="default")
-    base = tuple(float(c) for c in mat.base_color[:3])
+    base = (float(mat.base_color[0]), float(mat.base_color[1]), float(mat.base_color[2]))
     infos = [mat.base_color_texture, mat.metallic_roughness_texture, mat.normal_texture,
              mat.occlusion_texture, mat.emissive_texture]
     first = next((i for i in infos if i is not None), None)
@@ -112,7 +112,7 @@ def material_params(library: AssetLibrary, fkey: str, doc: Document, mat: Materi
     blend = {"OPAQUE": "opaque", "MASK": "cutoff", "BLEND": "transparent"}[mat.alpha_mode]
     return MaterialParams(
         ambient=base, diffuse=base, specular=(0.0, 0.0, 0.0), shininess=32.0,
-        emissive=tuple(float(c) for c in mat.emissive),
+        emissive=(float(mat.emissive[0]), float(mat.emissive[1]), float(mat.emissive[2])),
         texture=_texture(library, fkey, doc, mat.base_color_texture, True),
         uv_scale=scale, uv_offset=offset, uv_matrix=matrix, uv_set=uv_set,
         opacity=float(mat.base_color[3]),
@@ -464,9 +464,10 @@ def _kind(b: FrameBuilder, obj: m.SceneObject, info: ModelInfo, material: int | 
         double = False
     else:
         mk = (info.key, material)
-        params = mats.get(mk)
-        if params is None:
-            params = mats[mk] = material_params(b.library, info.key, doc, gmat)
+        hit = mats.get(mk)
+        if hit is None:
+            hit = mats[mk] = material_params(b.library, info.key, doc, gmat)
+        params = hit
         double = bool(gmat.double_sided) if gmat is not None else False
     shading = obj.shading
     if gmat is not None and gmat.unlit and obj.material is None and "shading" not in obj.model_fields_set:
@@ -508,7 +509,7 @@ def file_lights(parsed, library: AssetLibrary, inst) -> tuple:
         return ()
     from .objects import placement
     p = placement(parsed, library, table, inst.time)
-    out = []
+    out: list[m.DirectionalLight | m.PointLight | m.SpotLight] = []
     for i in idx:
         obj = table.objects[i]
         key = p.mesh_keys[int(table.kind_index[i])]

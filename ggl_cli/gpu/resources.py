@@ -9,7 +9,7 @@ mipmap chain, a program :data:`PROGRAM_BYTES`."""
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import Any, TYPE_CHECKING
 
 import numpy as np
 
@@ -153,7 +153,7 @@ _GL_FILTERS = {"nearest": 0x2600, "linear": 0x2601, "nearest_mipmap_nearest": 0x
                "linear_mipmap_nearest": 0x2701, "nearest_mipmap_linear": 0x2702, "linear_mipmap_linear": 0x2703}
 _GL_TEXTURE_2D, _GL_WRAP = 0x0DE1, {"s": 0x2802, "t": 0x2803}
 _GL_MIRRORED_REPEAT = 0x8370
-_tex_parameteri = None
+_tex_parameteri: Any = None
 
 
 def _mirror(tex, wrap: tuple[str, str]) -> None:

@@ -165,9 +165,9 @@ def pose(doc: Document, roots: tuple[int, ...], values: dict[int, dict[str, np.n
         node = doc.nodes[i]
         if node.mesh is None:
             continue
-        w = values.get(i, {}).get("weights")
-        if w is None:
-            w = node.weights if node.weights is not None else doc.meshes[node.mesh].weights
+        animated_w = values.get(i, {}).get("weights")
+        w = animated_w if animated_w is not None else (
+            node.weights if node.weights is not None else doc.meshes[node.mesh].weights)
         if w is not None and len(w):
             weights[i] = np.asarray(w, np.float64)
     return Pose(order=tuple(order), world=world, weights=weights)

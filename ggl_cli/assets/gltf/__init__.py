@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ...errors import Warnings
+from ...errors import AssetError, Warnings
 from .build import SUPPORTED_EXTENSIONS, Builder
 from .document import Document
 from .reader import Budget, Src, as_list, is_data_uri, read_document, read_json_only, resolve_uri
@@ -57,7 +57,7 @@ def gltf_dependencies(path: str | Path) -> list[Path]:
                 continue
             try:
                 fp = resolve_uri(src, uri, base, f"{key}[{k}].uri")
-            except Exception:           # an AssetError: not a file reference
+            except AssetError:          # another scheme, bad percent-encoding: not a file reference
                 continue
             if fp not in out:
                 out.append(fp)

@@ -73,6 +73,7 @@ from .reader import (
     nums,
     nums_field,
     obj_field,
+    printable,
     resolve_uri,
     stat_regular,
     str_field,
@@ -138,7 +139,7 @@ class Builder:
     # ------------------------------------------------------------------ helpers
 
     def warn(self, message: str) -> None:
-        self.warnings.warn(self.src.file, message)
+        self.warnings.warn(self.src.file, printable(message))
 
     def exts(self, d: dict[str, Any], path: str) -> dict[str, Any]:
         """``d``'s extensions object (noting unsupported extension names for a warning)."""

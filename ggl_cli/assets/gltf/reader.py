@@ -71,7 +71,12 @@ class Src:
         self.file = str(file)
 
     def error(self, path: str, message: str) -> AssetError:
-        return AssetError(Diagnostic(file=shown(self.file), path=path, message=message))
+        return AssetError(Diagnostic(file=shown(self.file), path=printable(path[:300]), message=printable(message)))
+
+
+def printable(s: str) -> str:
+    """``s`` with what UTF-8 cannot encode (lone surrogates from JSON ``\\ud800`` escapes) escaped."""
+    return s.encode("utf-8", "backslashreplace").decode("utf-8")
 
 
 def join(path: str, key: str) -> str:
