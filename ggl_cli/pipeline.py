@@ -20,7 +20,7 @@ import numpy as np
 
 from .assets.library import AssetLibrary
 from .errors import Diagnostic, OptionError, SceneError, Warnings
-from .renderlist import RenderList, overlay_image_keys, plain_image_keys
+from .renderlist import RenderList, overlay_image_keys, plain_texture_refs
 from .schema.validate import ParsedScene, parse_scene_file
 
 if TYPE_CHECKING:
@@ -117,8 +117,10 @@ class Renderer:
             from .composition.shots import render_shot
             return render_shot(self, parsed, frame, aovs=aovs, overlay_values=overlay_values)
         rl = compile_scene(parsed, self.library, frame=frame, aovs=aovs)
-        for key in plain_image_keys(rl):  # decode images before touching the GPU (errors first; skies and
-            self.library.image(key)       # environments: their producers check them, the disk cache may hold them)
+        from .gpu.executor import texture_cached_on_disk
+        for ref in plain_texture_refs(rl):  # decode images before touching the GPU (errors first; skies and
+            if not texture_cached_on_disk(self.library, ref):   # environments: their producers check them;
+                self.library.image(ref.key)                     # a texture on disk was decoded before)
         from .gpu.context import check_output_limits
         check_output_limits(parsed, self.executor.info)
         try:

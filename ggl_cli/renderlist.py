@@ -506,6 +506,12 @@ class RenderList:
         return sum(len(p.items) for p in self.passes if p.data is not None)
 
 
+def plain_texture_refs(rl: RenderList) -> list[TextureRef]:
+    """The image textures (:class:`TextureRef`) a frame samples, each once, in key order."""
+    refs = {b.source for p in rl.passes for it in p.items for b in it.textures if isinstance(b.source, TextureRef)}
+    return sorted(refs, key=lambda r: (r.key, repr(r)))
+
+
 def plain_image_keys(rl: RenderList) -> list[str]:
     """The image keys a frame samples as plain textures (:class:`TextureRef`: materials,
     sprites), not as a sky's or an environment's images."""

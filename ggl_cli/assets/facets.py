@@ -93,11 +93,12 @@ def smooth_normals(positions: np.ndarray, tris: np.ndarray) -> np.ndarray:
     for dtype in (np.float32, np.float64):
         idx, fn = _cross_columns(positions, tris, dtype)
         acc = []
-        for w in fn:
-            col = np.bincount(idx[0], w, n)
-            col += np.bincount(idx[1], w, n)
-            col += np.bincount(idx[2], w, n)
-            acc.append(col)
+        with np.errstate(over="ignore", invalid="ignore"):
+            for w in fn:
+                col = np.bincount(idx[0], w, n)
+                col += np.bincount(idx[1], w, n)
+                col += np.bincount(idx[2], w, n)
+                acc.append(col)
         if all(np.isfinite(c).all() for c in acc):     # float32 did not overflow
             break
     return _unit_columns(acc)

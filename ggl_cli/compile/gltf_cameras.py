@@ -31,7 +31,7 @@ def split_name(name: str) -> tuple[str, str] | None:
 def file_camera(parsed, library, name: str, t: float) -> m.Camera:
     """The camera ``<object>/<camera>`` at scene time ``t`` as a scene camera."""
     from .evaluate import collect
-    from .gltf_objects import is_model, model_info, model_pose
+    from .models import is_model, model_info, model_pose
     from .objects import placement
     parts = split_name(name)
     table = collect(parsed)

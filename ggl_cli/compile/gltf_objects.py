@@ -20,7 +20,6 @@ A scene ``material:`` on the object replaces every primitive's material.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -29,22 +28,31 @@ from ..assets.gltf.document import Document, Material, TextureInfo
 from ..assets.gltf.primitives import uv_matrix
 from ..assets.library import TANGENTS_PREFIX, AssetLibrary
 from ..assets.meshdata import MeshData, sphere_of
-from ..assets.models import image_key, is_gltf, primitive_key
+from ..assets.models import image_key, primitive_key
 from ..errors import Diagnostic, SceneError
 from ..renderlist import (
-    COLOR_ATTRIBUTE,
-    MESH_ATTRIBUTES,
-    TANGENT_ATTRIBUTE,
     MaterialParams,
     MeshRef,
-    ProgramKey,
     RenderState,
     TextureRef,
-    VertexLayout,
 )
 from ..schema import models as m
 from .builder import DrawKind, FrameBuilder
 from .materials import needs_tangents, surface_program
+from .models import (
+    ModelInfo,
+    is_model,
+    joint_count_define,
+    mesh_layout,
+    mode_extras,
+    model_info,
+    model_pose,
+    node_instances,
+    skin_rows,
+    skinned_positions,
+    sphere_of_rows,
+    with_defines,
+)
 from .shadows import shadow_signature
 
 #: skins with more joints than this are refused (uniform space: 3 vec4 per joint)
@@ -52,25 +60,6 @@ MAX_JOINTS = 1024
 _WRAPS = {33071: "clamp", 33648: "mirror", 10497: "repeat"}
 _FILTERS = {9728: "nearest", 9729: "linear", 9984: "nearest_mipmap_nearest", 9985: "linear_mipmap_nearest",
             9986: "nearest_mipmap_linear", 9987: "linear_mipmap_linear"}
-
-
-def is_model(obj: m.SceneObject) -> bool:
-    return is_gltf(obj.mesh)
-
-
-def mesh_layout(data: MeshData, tangents: bool = False) -> VertexLayout:
-    """The vertex attributes of ``data``'s buffer, in its order (``MeshData.vertex_array``)."""
-    attrs = list(MESH_ATTRIBUTES)
-    if data.colors is not None:
-        attrs.append(COLOR_ATTRIBUTE)
-    if data.uvs1 is not None:
-        attrs.append(("in_uv1", 2))
-    for name, arr in (("in_joints", data.joints), ("in_weights", data.weights)):
-        if arr is not None:
-            attrs.extend((f"{name}{k}", 4) for k in range(arr.shape[1] // 4))
-    if tangents:
-        attrs.append(TANGENT_ATTRIBUTE)
-    return VertexLayout(vertex=tuple(attrs))
 
 
 # ---------------------------------------------------------------------------- materials
@@ -128,240 +117,6 @@ def material_params(library: AssetLibrary, fkey: str, doc: Document, mat: Materi
         emissive_strength=float(mat.emissive_strength))
 
 
-# ---------------------------------------------------------------------------- the model
-
-@dataclass(frozen=True, eq=False)
-class ModelInfo:
-    """What does not change between frames: the document, its scene's roots, the clip."""
-
-    key: str
-    doc: Document
-    roots: tuple[int, ...]
-    clip: int | None
-    duration: float
-
-
-def model_info(b_parsed, library: AssetLibrary, obj: m.SceneObject, key: str, loc: tuple | None = None) -> ModelInfo:
-    from ..motion.clips import find_clip, scene_roots
-    doc = library.gltf(key)
-    memo = b_parsed.memo.setdefault("gltf_models", {})
-    hit = memo.get((id(obj), key))
-    if hit is not None and hit.doc is doc:
-        return hit
-
-    def fail(field: str, message: str):
-        line, col = (0, 0)
-        path = field
-        if loc is not None:
-            line, col = b_parsed.marks.find(loc + (field,))
-            path = ".".join(str(x) for x in loc) + "." + field
-        raise SceneError(Diagnostic(str(b_parsed.path), line, col, path, message))
-
-    if obj.gltf_scene is not None and obj.gltf_scene >= len(doc.scenes):
-        fail("gltf_scene", f"{Path(doc.path).name} has {len(doc.scenes)} scene(s); gltf_scene "
-                           f"{obj.gltf_scene} does not exist")
-    roots = scene_roots(doc, obj.gltf_scene)
-    clip = None
-    duration = 0.0
-    if obj.clip is not None:
-        clip = find_clip(doc, obj.clip)
-        if clip is None:
-            names = ", ".join(repr(a.name) for a in doc.animations) or "none"
-            fail("clip", f"{Path(doc.path).name} has no animation {obj.clip!r} (animations: {names})")
-        duration = doc.animations[clip].duration
-    out = ModelInfo(key=key, doc=doc, roots=roots, clip=clip, duration=duration)
-    memo[(id(obj), key)] = out
-    return out
-
-
-def model_pose(info: ModelInfo, obj: m.SceneObject, t: float, tracks=None):
-    """The model's pose at scene time ``t``: its clip, then the scene's tracks on its nodes
-    (``tracks``: node name -> {position, rotation (Euler degrees), scale}) replacing parts of
-    those nodes' transforms."""
-    from ..motion.clips import animated, clip_time, pose
-    values: dict = {}
-    if info.clip is not None:
-        ct = clip_time(obj.clip_start + obj.clip_speed * t, info.duration, obj.clip_loop)
-        values = animated(info.doc.animations[info.clip], ct)
-    if tracks:
-        values = {k: dict(v) for k, v in values.items()}
-        for node_name, keys in tracks.items():
-            n = node_index(info.doc, node_name)
-            if n is None:
-                names = ", ".join(sorted({nd.name for nd in info.doc.nodes}))
-                raise SceneError(f"{obj.name}: {Path(info.doc.path).name} has no node '{node_name}' "
-                                 f"(nodes: {names})")
-            here = values.setdefault(n, {})
-            node = info.doc.nodes[n]
-            if node.matrix is not None and not here:       # animate a matrix node from its decomposition
-                here.update(_decompose(node.matrix))
-            for key, value in keys.items():
-                if key == "position":
-                    here["translation"] = np.asarray(value, np.float64)
-                elif key == "rotation":
-                    here["rotation"] = _euler_quaternion(value)
-                else:
-                    here["scale"] = np.asarray(value, np.float64)
-    return pose(info.doc, info.roots, values)
-
-
-def node_index(doc: Document, name: str) -> int | None:
-    """A node by its name (the first of that name), or by its index written as a number."""
-    for i, node in enumerate(doc.nodes):
-        if node.name == name:
-            return i
-    if name.isdigit() and int(name) < len(doc.nodes):
-        return int(name)
-    return None
-
-
-def _euler_quaternion(degrees) -> np.ndarray:
-    """(x, y, z, w) of the scene's Euler rotation R = Rz Ry Rx (degrees)."""
-    from ..motion.tracks import quaternion
-    w, x, y, z = (float(c) for c in quaternion(np.asarray(degrees, np.float64)))
-    return np.array([x, y, z, w])
-
-
-def _decompose(matrix: np.ndarray) -> dict[str, np.ndarray]:
-    """T, R (quaternion x y z w), S of an affine matrix without shear."""
-    mat = np.asarray(matrix, np.float64)
-    t = mat[:3, 3].copy()
-    s = np.linalg.norm(mat[:3, :3], axis=0)
-    r = mat[:3, :3] / np.where(s > 0, s, 1.0)
-    if np.linalg.det(r) < 0:
-        s[0], r[:, 0] = -s[0], -r[:, 0]
-    w = np.sqrt(max(0.0, 1.0 + r[0, 0] + r[1, 1] + r[2, 2])) / 2.0
-    if w > 1e-6:
-        q = np.array([(r[2, 1] - r[1, 2]) / (4 * w), (r[0, 2] - r[2, 0]) / (4 * w), (r[1, 0] - r[0, 1]) / (4 * w), w])
-    else:                               # a half turn: from the largest diagonal
-        i = int(np.argmax(np.diag(r)))
-        j, k = (i + 1) % 3, (i + 2) % 3
-        v = np.zeros(4)
-        v[i] = np.sqrt(max(0.0, 1.0 + r[i, i] - r[j, j] - r[k, k])) / 2.0
-        v[j] = (r[j, i] + r[i, j]) / (4 * v[i])
-        v[k] = (r[k, i] + r[i, k]) / (4 * v[i])
-        v[3] = (r[k, j] - r[j, k]) / (4 * v[i])
-        q = v
-    return {"translation": t, "rotation": q / np.linalg.norm(q), "scale": s}
-
-
-def _instances(node) -> np.ndarray | None:
-    """EXT_mesh_gpu_instancing: (K, 4, 4) instance matrices, or None."""
-    if not node.instancing:
-        return None
-    from ..motion.clips import trs_matrix
-    arrays = node.instancing
-    k = len(next(iter(arrays.values())))
-    t = arrays.get("TRANSLATION")
-    r = arrays.get("ROTATION")
-    s = arrays.get("SCALE")
-    out = np.empty((k, 4, 4))
-    for i in range(k):
-        out[i] = trs_matrix(t[i] if t is not None else (0, 0, 0), r[i] if r is not None else (0, 0, 0, 1),
-                            s[i] if s is not None else (1, 1, 1))
-    return out
-
-
-def _skin_rows(doc: Document, skin_index: int, world: np.ndarray) -> np.ndarray:
-    """(J, 3, 4) float64: each joint's matrix (its world times its inverse bind), rows 0..2."""
-    skin = doc.skins[skin_index]
-    joints = np.asarray(skin.joints, np.int64)
-    mats = world[joints] @ skin.inverse_bind[: len(joints)]
-    return mats[:, :3, :]
-
-
-def _skinned_positions(data: MeshData, rows: np.ndarray) -> np.ndarray:
-    """CPU skinning of ``data``'s positions (for the bounds only)."""
-    pos = np.concatenate([data.positions.astype(np.float64), np.ones((data.vertex_count, 1))], axis=1)
-    out = np.zeros((data.vertex_count, 3))
-    assert data.joints is not None and data.weights is not None
-    for k in range(data.joints.shape[1]):
-        j = np.clip(data.joints[:, k].astype(np.int64), 0, len(rows) - 1)
-        w = data.weights[:, k].astype(np.float64)
-        out += w[:, None] * np.einsum("nij,nj->ni", rows[j], pos)
-    return out
-
-
-def mode_extras(data: MeshData, point_size: float) -> tuple[dict[str, str], dict[str, str], list]:
-    """What drawing ``data``'s lines or points adds: fragment defines (``UNLIT_IF_NO_NORMAL``),
-    vertex defines (``POINTS``) and uniforms (``u_point_size``)."""
-    extra: dict[str, str] = {}
-    vdefines: dict[str, str] = {}
-    uniforms: list = []
-    if data.mode != "triangles":
-        extra["UNLIT_IF_NO_NORMAL"] = "1"
-        if data.mode == "points":
-            vdefines["POINTS"] = "1"
-            uniforms.append(("u_point_size", float(point_size)))
-    return extra, vdefines, uniforms
-
-
-def with_defines(prog: ProgramKey, *more: dict[str, str]) -> ProgramKey:
-    defines = dict(prog.defines)
-    for d in more:
-        defines.update(d)
-    return ProgramKey(prog.shader, tuple(sorted(defines.items())))
-
-
-def _joint_count_define(n: int) -> int:
-    size = 16
-    while size < n:
-        size *= 2
-    return size
-
-
-def _sphere_of_rows(model: np.ndarray, centre, radius) -> np.ndarray:
-    c = model[:3, :3] @ np.asarray(centre, np.float64) + model[:3, 3]
-    s = float(np.linalg.norm(model[:3, :3], axis=0).max())
-    return np.array([c[0], c[1], c[2], radius * s])
-
-
-def _box_corners(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
-
-
-def standin(library: AssetLibrary, key: str, obj: m.SceneObject, t: float = 0.0,
-            info: ModelInfo | None = None) -> MeshData:
-    """A stand-in mesh for placement, ``fit`` and framing: the eight corners of the model's
-    box in the file's space, posed at scene time ``t`` (its clip, when ``info`` has one)."""
-    from ..motion.clips import pose, scene_roots
-    doc = library.gltf(key)
-    p = model_pose(info, obj, t) if info is not None else pose(doc, scene_roots(doc, obj.gltf_scene))
-    pts = []
-    for i in p.order:
-        node = doc.nodes[i]
-        if node.mesh is None:
-            continue
-        weights = p.weights.get(i)
-        for prim in doc.meshes[node.mesh].primitives:
-            if not len(prim.positions):
-                continue
-            if prim.targets and weights is not None and np.any(weights[: len(prim.targets)] != 0):
-                from dataclasses import replace
-
-                from ..assets.gltf.primitives import morphed
-                prim = replace(prim, positions=morphed(prim, weights[: len(prim.targets)])[0])
-            if node.skin is not None and prim.joints is not None and prim.weights is not None:
-                data = MeshData(positions=prim.positions, normals=prim.positions, uvs=prim.positions[:, :2],
-                                indices=np.zeros((0, 3), np.uint32), joints=prim.joints.astype(np.float32),
-                                weights=prim.weights)
-                world = _skinned_positions(data, _skin_rows(doc, node.skin, p.world))
-                pts.append(_box_corners(world.min(0), world.max(0)))
-                continue
-            local = np.asarray(prim.positions, np.float64)
-            corners = np.concatenate([_box_corners(local.min(0), local.max(0)), np.ones((8, 1))], axis=1)
-            inst = _instances(node)
-            for mat in ([p.world[i]] if inst is None else [p.world[i] @ im for im in inst]):
-                pts.append((corners @ mat.T)[:, :3])
-    if pts:
-        allp = np.concatenate(pts)
-        box = _box_corners(allp.min(0), allp.max(0)).astype(np.float32)
-    else:
-        box = np.zeros((8, 3), np.float32)
-    return MeshData(positions=box, normals=np.zeros_like(box), uvs=np.zeros((8, 2), np.float32),
-                    indices=np.zeros((0, 3), np.uint32), groups=(), source=doc.path)
-
-
 def gltf_indices(table) -> list[int]:
     return [i for i, obj in enumerate(table.objects) if is_model(obj)]
 
@@ -401,7 +156,7 @@ def _add_model(b: FrameBuilder, row: int, obj: m.SceneObject, info: ModelInfo, m
             continue
         mesh = doc.meshes[node.mesh]
         skinned = node.skin is not None
-        rows_j = _skin_rows(doc, node.skin, ps.world) if skinned else None
+        rows_j = skin_rows(doc, node.skin, ps.world) if skinned else None
         if rows_j is not None and len(rows_j) > MAX_JOINTS:
             raise SceneError(Diagnostic(doc.path, 0, 0, f"skins[{node.skin}]",
                                         f"{len(rows_j)} joints; ggl draws skins of up to {MAX_JOINTS}"))
@@ -418,18 +173,18 @@ def _add_model(b: FrameBuilder, row: int, obj: m.SceneObject, info: ModelInfo, m
             if not data.vertex_count or not len(data.indices):
                 continue
             if skinned and data.joints is not None and rows_j is not None:
-                pts = _skinned_positions(data, rows_j)
+                pts = skinned_positions(data, rows_j)
                 pts = pts @ model[:3, :3].T + model[:3, 3]
             else:
                 c, r = data.bounding_sphere()
-                sp = _sphere_of_rows(node_model, c, r)
+                sp = sphere_of_rows(node_model, c, r)
                 pts = np.array([sp[:3] - sp[3], sp[:3] + sp[3]])
             lo, hi = np.minimum(lo, pts.min(0)), np.maximum(hi, pts.max(0))
             kinds.append(_kind(b, obj, info, prim.material, mkey, data, mats, shadows, env,
                                rows_j if (skinned and data.joints is not None) else None, node_model))
         if not kinds:
             continue
-        inst = _instances(node)
+        inst = node_instances(node)
         if inst is None:
             worlds = node_model[None]
             centre = (lo + hi) * 0.5
@@ -437,7 +192,7 @@ def _add_model(b: FrameBuilder, row: int, obj: m.SceneObject, info: ModelInfo, m
         else:
             worlds = np.einsum("ij,njk->nik", node_model, inst)
             local_c, local_r = _local_sphere(b, info, node.mesh, mesh)
-            spheres = np.stack([_sphere_of_rows(wm, local_c, local_r) for wm in worlds])
+            spheres = np.stack([sphere_of_rows(wm, local_c, local_r) for wm in worlds])
         kid = b.add_kind(tuple(kinds))
         b.add_rows([name] * len(worlds), worlds, spheres, np.full(len(worlds), kid), casts=np.full(len(worlds), cast))
 
@@ -480,8 +235,8 @@ def _kind(b: FrameBuilder, obj: m.SceneObject, info: ModelInfo, material: int | 
     extra, vdefines, uniforms = mode_extras(data, obj.point_size)
     if joint_rows is not None:
         vdefines["SKINNED"] = str(data.joints.shape[1]) if data.joints is not None else "4"
-        vdefines["JOINT_COUNT"] = str(_joint_count_define(len(joint_rows)))
-        rows = np.zeros((_joint_count_define(len(joint_rows)), 3, 4), np.float32)
+        vdefines["JOINT_COUNT"] = str(joint_count_define(len(joint_rows)))
+        rows = np.zeros((joint_count_define(len(joint_rows)), 3, 4), np.float32)
         rows[: len(joint_rows)] = joint_rows
         uniforms.append(("u_joints", rows.tobytes()))
     prog = with_defines(prog, extra, vdefines)

@@ -23,8 +23,8 @@ from ..schema.validate import ParsedScene
 from . import transforms as tf
 from .builder import DrawKind, FrameBuilder
 from .evaluate import ObjectTable
-from .gltf_objects import is_model, mode_extras, model_info, standin, with_defines
 from .materials import Materials, needs_tangents, surface_program
+from .models import is_model, mode_extras, model_info, standin, with_defines
 from .shadows import shadow_signature
 
 OPEN_MESHES = ("plane", "quad")     # single-sided geometry: draw both faces

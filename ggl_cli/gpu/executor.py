@@ -357,6 +357,28 @@ class Executor:
             disk.store(key, {f"level{i}": a for i, a in enumerate(sky.levels)})
         return sky
 
+    #: images at least this many pixels keep their decoded levels on disk (smaller ones decode
+    #: faster than an entry is read)
+    TEXTURE_CACHE_MIN_PIXELS = 512 * 512
+
+    def _texture_levels(self, ref: TextureRef) -> tuple[np.ndarray, list[np.ndarray]]:
+        """An image texture's level 0 (rows bottom-up, as GL takes them) and its mipmap chain
+        (``gpu/mipmaps.py``; empty without mipmaps): from the disk cache, or decoded and
+        filtered (then stored when the image is big), so a second process decodes nothing."""
+        from .mipmaps import mip_chain
+        disk = self._env_disk()
+        key = texture_cache_key(ref)
+        stored = disk.load(key) if disk is not None else None
+        if stored is not None and "level0" in stored and all(f"level{i}" in stored for i in range(len(stored))):
+            levels = [stored[f"level{i}"] for i in range(len(stored))]
+            return levels[0], levels[1:]
+        img = self.library.image(ref.key)
+        base = np.ascontiguousarray(img.pixels[::-1])
+        chain = mip_chain(base, ref.srgb) if ref.mipmaps else []
+        if disk is not None and img.width * img.height >= self.TEXTURE_CACHE_MIN_PIXELS:
+            disk.store(key, {f"level{i}": a for i, a in enumerate([base, *chain])})
+        return base, chain
+
     def _brdf_lut(self, size: int) -> np.ndarray:
         if self._lut is not None and self._lut.shape[0] == size:
             return self._lut
@@ -431,7 +453,8 @@ class Executor:
         for binding in item.textures:
             src = binding.source
             if isinstance(src, TextureRef):
-                texture = res.textures.acquire(src, lambda key=src.key: self.library.image(key))
+                texture = res.textures.acquire(src, lambda key=src.key: self.library.image(key),
+                                               lambda ref=src: self._texture_levels(ref))
                 held.append(("textures", src))
             elif isinstance(src, SkyboxRef):
                 texture = res.textures.acquire_skybox(src, lambda s=src: self._sky_levels(s))
@@ -569,3 +592,18 @@ def _format(program, attrs: list[tuple[str, int]]) -> tuple[str, list[str]]:
         else:
             parts.append(f"{4 * n}x")
     return " ".join(parts), names
+
+
+def texture_cache_key(ref: TextureRef) -> str:
+    """The disk-cache key of an image texture's decoded levels (``Executor._texture_levels``)."""
+    from ..assets.envcache import content_key
+    return content_key("texture", 1, (ref.key, str(ref.srgb), str(ref.mipmaps)))
+
+
+def texture_cached_on_disk(library, ref: TextureRef) -> bool:
+    """Whether ``ref``'s decoded levels are in the disk cache (no GL context needed)."""
+    if not library.use_disk_cache:
+        return False
+    from ..assets.envcache import EnvironmentDiskCache
+    root = library.disk_cache.root if library.disk_cache is not None else None
+    return EnvironmentDiskCache(root).path(texture_cache_key(ref)).is_file()

@@ -9,7 +9,7 @@ mipmap chain, a program :data:`PROGRAM_BYTES`."""
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -191,16 +191,22 @@ class TextureManager:
         self.cache: RefCache = RefCache("textures", free=lambda t: t.release(), size=_texture_bytes,
                                         lru=lru if lru is not None else IdleLru(), family=_texture_family)
 
-    def acquire(self, ref: TextureRef, image_fn):
+    def acquire(self, ref: TextureRef, image_fn, levels_fn=None):
+        """The texture of an image file; ``levels_fn()`` (when given) supplies its level 0, rows
+        bottom-up, and mipmap chain (from the disk cache), else ``image_fn()`` decodes it."""
         def create():
             import moderngl
-            img = image_fn()
             from .mipmaps import upload_mipmaps
-            pixels = np.ascontiguousarray(img.pixels[::-1])   # row 0 = bottom for GL
+            levels = None
+            if levels_fn is not None:
+                pixels, levels = levels_fn()
+            else:
+                pixels = np.ascontiguousarray(image_fn().pixels[::-1])   # row 0 = bottom for GL
+            height, width = pixels.shape[:2]
             fmt = GL_SRGB8_ALPHA8 if ref.srgb else GL_RGBA8
-            tex = self.ctx.texture((img.width, img.height), 4, pixels.tobytes(), internal_format=fmt)
+            tex = self.ctx.texture((width, height), 4, pixels.tobytes(), internal_format=fmt)
             if ref.mipmaps:
-                if not upload_mipmaps(tex, pixels, fmt, ref.srgb):
+                if not upload_mipmaps(tex, pixels, fmt, ref.srgb, levels or None):
                     tex.build_mipmaps()
                 tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
                 if self.anisotropy > 1.0 and ref.min_filter is None:

@@ -81,7 +81,7 @@ def _model_extent(path: Path) -> tuple[tuple[float, float, float], float, float]
     lib = AssetLibrary(warnings=Warnings())
     key = lib.mesh_key(str(path), path.parent)
     if path.suffix.lower() in (".gltf", ".glb"):
-        from ..compile.gltf_objects import standin
+        from ..compile.models import standin
         from ..schema.models import SceneObject
         doc = lib.gltf(key)
         box = standin(lib, key, SceneObject(mesh=str(path)))
