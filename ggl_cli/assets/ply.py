@@ -64,7 +64,7 @@ _COLOURS = (("red", "green", "blue"), ("r", "g", "b"),
 _UVS = (("s", "t"), ("u", "v"), ("texture_u", "texture_v"), ("texture_s", "texture_t"))
 _FACE_LISTS = ("vertex_indices", "vertex_index")
 NUMBER_RE = re.compile(r"[+-]?(\d+\.?\d*([eE][+-]?\d+)?|\.\d+([eE][+-]?\d+)?|nan|inf|infinity)",
-                        re.IGNORECASE)
+                        re.IGNORECASE | re.ASCII)
 _WS_TABLE = bytes.maketrans(b"\t\x0b\x0c", b"   ")
 
 
@@ -759,12 +759,15 @@ def _slow_numbers(p: Path, body: _AsciiBody, el: _Element, lines: np.ndarray) ->
     """Parse the rows line by line, to name the line of the first bad number."""
     out: list[float] = []
     for r, li in enumerate(lines.tolist()):
-        line = body.text[int(body.starts[li]):int(body.ends[li])].decode("latin-1")
-        for word in line.split():
+        for raw in body.text[int(body.starts[li]):int(body.ends[li])].split():   # ASCII spaces only
+            word = raw.decode("latin-1")
             if not NUMBER_RE.fullmatch(word):
                 raise AssetError.at(p, f"{el.name} {r}: '{word[:40]}' is not a number",
                                     line=li + body.first_line)
             out.append(float(word))
+    if len(out) != int(body.tokens[lines].sum()):         # pragma: no cover (defensive)
+        raise AssetError.at(p, f"{el.name}: cannot read the numbers",
+                            line=int(lines[0]) + body.first_line)
     return np.asarray(out, np.float64)
 
 

@@ -13,7 +13,7 @@ import time
 import typer
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
-                  help="Inspect or empty the on-disk cache (meshes, prefiltered environments, sky textures).")
+                  help="Inspect or empty the on-disk cache (meshes, prefiltered environments, sky and image textures).")
 
 
 def _size(n: int) -> str:
@@ -54,7 +54,7 @@ def info(as_json: bool = typer.Option(False, "--json", help="print the figures a
     entries = f"{d['entries']}"
     if d["texture_entries"]:
         entries += (f" ({d['entries'] - d['texture_entries']} meshes, {d['texture_entries']} prefiltered "
-                    "environments, sky textures and BRDF tables)")
+                    "environments, sky textures, decoded image textures and BRDF tables)")
     if d["old_format_entries"]:
         entries += f" ({d['old_format_entries']} from an older ggl, pruned first)"
     rows = [

@@ -41,6 +41,7 @@ from .builder import DrawKind, FrameBuilder
 from .materials import needs_tangents, surface_program
 from .models import (
     ModelInfo,
+    draw_shading,
     is_model,
     joint_count_define,
     mesh_layout,
@@ -227,6 +228,7 @@ def _kind(b: FrameBuilder, obj: m.SceneObject, info: ModelInfo, material: int | 
     shading = obj.shading
     if gmat is not None and gmat.unlit and obj.material is None and "shading" not in obj.model_fields_set:
         shading = "unlit"
+    shading = draw_shading(shading, data)
     if params.uv_set == 1 and data.uvs1 is None:
         from dataclasses import replace
         params = replace(params, uv_set=0)

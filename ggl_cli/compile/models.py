@@ -200,12 +200,36 @@ def mode_extras(data: MeshData, point_size: float) -> tuple[dict[str, str], dict
     extra: dict[str, str] = {}
     vdefines: dict[str, str] = {}
     uniforms: list = []
-    if data.mode != "triangles":
+    if data.mode != "triangles" and has_normals(data):    # some have normals: the others unlit
         extra["UNLIT_IF_NO_NORMAL"] = "1"
-        if data.mode == "points":
-            vdefines["POINTS"] = "1"
-            uniforms.append(("u_point_size", float(point_size)))
+    if data.mode == "points":
+        vdefines["POINTS"] = "1"
+        uniforms.append(("u_point_size", float(point_size)))
     return extra, vdefines, uniforms
+
+
+_HAS_NORMALS: dict[int, tuple[np.ndarray, bool]] = {}
+
+
+def has_normals(data: MeshData) -> bool:
+    """Whether any vertex of ``data`` has a normal (point clouds without them are drawn unlit);
+    computed once per normals array."""
+    hit = _HAS_NORMALS.get(id(data.normals))
+    if hit is not None and hit[0] is data.normals:
+        return hit[1]
+    value = bool(np.any(data.normals))
+    if len(_HAS_NORMALS) > 256:
+        _HAS_NORMALS.clear()
+    _HAS_NORMALS[id(data.normals)] = (data.normals, value)
+    return value
+
+
+def draw_shading(shading: str, data: MeshData) -> str:
+    """The shading a mesh is drawn with: points and lines without any normal are unlit (their
+    colour: the material's times the vertex colours), whatever the object says."""
+    if data.mode != "triangles" and shading != "unlit" and not has_normals(data):
+        return "unlit"
+    return shading
 
 
 def with_defines(prog: ProgramKey, *more: dict[str, str]) -> ProgramKey:

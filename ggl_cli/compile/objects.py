@@ -24,7 +24,7 @@ from . import transforms as tf
 from .builder import DrawKind, FrameBuilder
 from .evaluate import ObjectTable
 from .materials import Materials, needs_tangents, surface_program
-from .models import is_model, mode_extras, model_info, standin, with_defines
+from .models import draw_shading, is_model, mode_extras, model_info, standin, with_defines
 from .shadows import shadow_signature
 
 OPEN_MESHES = ("plane", "quad")     # single-sided geometry: draw both faces
@@ -45,10 +45,11 @@ def _draw_kinds(obj: m.SceneObject, mesh_key: str, data, materials: Materials,
             params = materials.mtl(mesh_key, data.materials[g.material])
         else:
             params = materials.scene(None)
-        prog = surface_program(obj.shading, params.texture is not None, data.colors is not None, params,
+        shading = draw_shading(obj.shading, data)
+        prog = surface_program(shading, params.texture is not None, data.colors is not None, params,
                                shadows if obj.receive_shadows else (), environment=environment)
         key, layout = mesh_key, plain
-        if needs_tangents(obj.shading, params):      # normal-mapped: the mesh with its tangents
+        if needs_tangents(shading, params):          # normal-mapped: the mesh with its tangents
             key = TANGENTS_PREFIX + mesh_key
             layout = VertexLayout(vertex=plain.vertex + (TANGENT_ATTRIBUTE,))
             materials.library.mesh(key)

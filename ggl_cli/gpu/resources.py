@@ -196,6 +196,7 @@ class TextureManager:
         bottom-up, and mipmap chain (from the disk cache), else ``image_fn()`` decodes it."""
         def create():
             import moderngl
+
             from .mipmaps import upload_mipmaps
             levels = None
             if levels_fn is not None:
