@@ -821,6 +821,9 @@ def _columns(t: _Table, names: tuple[str, ...]) -> tuple[np.ndarray, list[str]] 
     types = []
     for k, f in enumerate(found):
         assert f is not None
+        if f[1].is_list:
+            raise AssetError.at(t.path, f"{t.el.name} property '{f[1].name}' must be a number, "
+                                        "not a list", line=f[1].line)
         out[:, k] = t.scalar(f[0])
         types.append(f[1].type)
     return out, types
