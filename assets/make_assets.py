@@ -1,7 +1,8 @@
 """Generate the project's own procedural assets (textures and meshes) deterministically.
 
-Run ``python assets/make_assets.py``; outputs land in ``assets/textures`` and ``assets/meshes``
-and are committed. Nothing here comes from outside the project.
+Run ``python assets/make_assets.py``; outputs land in ``assets/textures``, ``assets/meshes``,
+``assets/hdr`` and ``assets/models`` (the glTF / PLY demo models of ``make_models.py``) and are
+committed. Nothing here comes from outside the project.
 """
 
 from __future__ import annotations
@@ -314,6 +315,9 @@ def main() -> None:
     from ggl_cli.assets.hdr import write_hdr
     (ROOT / "hdr").mkdir(exist_ok=True)
     write_hdr(ROOT / "hdr" / "studio.hdr", studio_hdr())
+    sys.path.insert(0, str(ROOT))
+    from make_models import write_models
+    write_models(ROOT / "models")
     print("wrote", ", ".join(sorted(str(p.relative_to(ROOT)) for p in ROOT.rglob("*.*") if p.suffix != ".py")))
 
 

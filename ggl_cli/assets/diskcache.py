@@ -152,9 +152,11 @@ class MeshDiskCache:
     # ------------------------------------------------------------------ keys
 
     @staticmethod
-    def content_key(parser_version: int, data: bytes, deps: list[Path]) -> str:
+    def content_key(parser_version: int, data: bytes, deps: list[Path], part: str = "") -> str:
         h = hashlib.sha256()
         h.update(f"ggl-mesh:{CACHE_FORMAT}:{parser_version}\0".encode())
+        if part:                                    # one mesh of a file of several (a glTF primitive)
+            h.update(b"\0part\0" + part.encode("utf-8", "surrogateescape") + b"\0")
         h.update(len(data).to_bytes(8, "little"))
         h.update(data)
         for d in deps:
@@ -171,14 +173,16 @@ class MeshDiskCache:
         return self.root / key[:2] / f"{key}{ENTRY_SUFFIX}"
 
     def _index_path(self, abspath: str) -> Path:
-        return self.root / "index" / (hashlib.sha256(abspath.encode()).hexdigest()[:40] + ".json")
+        return self.root / "index" / (hashlib.sha256(abspath.encode("utf-8", "surrogateescape")).hexdigest()[:40]
+                                      + ".json")
 
     # ------------------------------------------------------------------ loading
 
-    def load(self, path: str | Path, fmt: MeshFormat, warnings: Warnings) -> MeshData:
-        """Load ``path`` with ``fmt``, from the cache when a valid entry exists."""
+    def load(self, path: str | Path, fmt: MeshFormat, warnings: Warnings, part: str = "") -> MeshData:
+        """Load ``path`` with ``fmt``, from the cache when a valid entry exists; ``part`` names one
+        mesh of a file that holds several (a glTF primitive, ``"mesh/primitive"``)."""
         p = Path(path)
-        abspath = os.path.abspath(p)
+        abspath = os.path.abspath(p) + (f"#{part}" if part else "")
         version = fmt.parser_version()
         sig = _sig(p)
         key = self._key_from_index(abspath, sig, version) if sig is not None else None
@@ -188,7 +192,7 @@ class MeshDiskCache:
             data = fmt.read(p)                      # raises the proper AssetError if unreadable
             deps = fmt.dependencies(p, data)
             dep_sigs = [[os.path.abspath(d), _sig(d)] for d in deps]
-            key = self.content_key(version, data, deps)
+            key = self.content_key(version, data, deps, part)
             index_record = {"path": abspath, "sig": sig, "deps": dep_sigs, "key": key,
                             "version": version, "format": CACHE_FORMAT}
         entry = self._read_entry(key)

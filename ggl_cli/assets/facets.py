@@ -31,30 +31,25 @@ def _cross_columns(positions: np.ndarray, tris: np.ndarray, dtype: type = np.flo
 
 def _cross(positions: np.ndarray, idx: list[np.ndarray], dtype: type,
            chunk: int = 1 << 14) -> list[np.ndarray]:
-    """The cross products of :func:`_cross_columns`, column by column (contiguous arrays),
-    ``chunk`` triangles at a time through small buffers of ``dtype`` that are reused: on a
-    million triangles about 2.5x faster than gathering (M, 3, 3) float64 corner arrays,
-    mostly by sparing the page faults of fresh temporaries."""
+    """The cross products of :func:`_cross_columns`, ``chunk`` triangles at a time through
+    small corner arrays of ``dtype`` (cache-sized, freed and reused): on a million triangles
+    several times faster than whole (M, 3, 3) corner arrays, mostly by sparing the page
+    faults of fresh temporaries."""
     m = len(idx[0])
-    cols: list[np.ndarray] = [np.ascontiguousarray(positions[:, k], dtype) for k in range(3)]
-    out = [np.empty(m, np.float64) for _ in range(3)]
-    bufs: np.ndarray = np.empty((3, 3, min(chunk, max(m, 1))), dtype)
-    tmp: np.ndarray = np.empty((2, bufs.shape[2]), dtype)
+    pts: np.ndarray = np.ascontiguousarray(positions, dtype)
+    out = np.empty((3, m), np.float64)
     for s in range(0, m, chunk):
         e = min(s + chunk, m)
-        a, u, v = bufs[:, :, :e - s]
-        r, q = tmp[:, :e - s]
-        for k in range(3):
-            np.take(cols[k], idx[0][s:e], out=a[k])
-            np.take(cols[k], idx[1][s:e], out=u[k])
-            u[k] -= a[k]
-            np.take(cols[k], idx[2][s:e], out=v[k])
-            v[k] -= a[k]
-        for k, (i, j) in enumerate(((1, 2), (2, 0), (0, 1))):
-            np.multiply(u[i], v[j], out=r)
-            np.multiply(u[j], v[i], out=q)
-            np.subtract(r, q, out=out[k][s:e])
-    return out
+        a = np.take(pts, idx[0][s:e], axis=0)
+        u = np.take(pts, idx[1][s:e], axis=0)
+        u -= a
+        v = np.take(pts, idx[2][s:e], axis=0)
+        v -= a
+        ut, vt = u.T, v.T
+        out[0, s:e] = ut[1] * vt[2] - ut[2] * vt[1]
+        out[1, s:e] = ut[2] * vt[0] - ut[0] * vt[2]
+        out[2, s:e] = ut[0] * vt[1] - ut[1] * vt[0]
+    return list(out)
 
 
 def _unit_columns(cols: list[np.ndarray]) -> np.ndarray:

@@ -182,17 +182,33 @@ class AssetLibrary:
         return doc
 
     def _gltf_primitive(self, key: str) -> MeshData:
+        """One primitive as a MeshData: through the disk cache (its triangulation, flat normals
+        and interleaved vertices stored per primitive) unless morphed by a frame's weights."""
         from .gltf.primitives import morphed, primitive_mesh
         from .models import parse_primitive_key
         fkey, mi, pi, weights = parse_primitive_key(key)
-        doc = self.gltf(fkey)
-        prim = doc.meshes[mi].primitives[pi]
-        material = None if prim.material is None else str(prim.material)
         source = str(key_path(fkey[len("file:"):]))
-        if weights:
-            pos, nrm = morphed(prim, np.asarray(weights, np.float32))
-            return primitive_mesh(prim, source, material, pos, nrm)
-        return primitive_mesh(prim, source, material)
+
+        def make() -> MeshData:
+            prim = self.gltf(fkey).meshes[mi].primitives[pi]
+            material = None if prim.material is None else str(prim.material)
+            if weights:
+                pos, nrm = morphed(prim, np.asarray(weights, np.float32))
+                return primitive_mesh(prim, source, material, pos, nrm)
+            return primitive_mesh(prim, source, material)
+        if weights or not self.use_disk_cache:
+            return make()
+        if self.disk_cache is None:
+            from .diskcache import MeshDiskCache
+            self.disk_cache = MeshDiskCache()
+        from .gltf import GLTF_PARSER_VERSION, gltf_dependencies
+        from .meshformat import MeshFormat
+        from .models import PRIMITIVE_VERSION
+        fmt = MeshFormat(name="glTF primitive", extensions=(".gltf", ".glb"), read=_read_model_bytes,
+                         parse=lambda p, data, w: (make(), []), finish=lambda p, mesh, links, w: mesh,
+                         dependencies=lambda p, data: list(gltf_dependencies(p)),
+                         parser_version=lambda: GLTF_PARSER_VERSION * 1000 + PRIMITIVE_VERSION)
+        return self.disk_cache.load(Path(source), fmt, self.warnings, part=f"{mi}/{pi}")
 
     def _file_tangents(self, key: str, mesh: MeshData):
         """A glTF primitive's own TANGENT attribute, when it has one that fits ``mesh``."""
@@ -334,3 +350,11 @@ class AssetLibrary:
                     stale.append(k)
             for k in stale:
                 self._forget(kind, k)
+
+
+def _read_model_bytes(path: Path) -> bytes:
+    """A glTF file's bytes (for its disk-cache key); the reader's own checks already passed."""
+    from .files import stat_asset_file
+    stat_asset_file(path, missing="model file not found", unreadable="cannot read model file",
+                    directory="is a directory, not a model file")
+    return path.read_bytes()

@@ -74,8 +74,9 @@ def read_mesh_bytes(path: str | Path, what: str, limit: int = MAX_PLY_BYTES) -> 
     """The raw bytes of a mesh file (``what``: "PLY", "STL"), or an AssetError saying why
     they can't be read: missing, unreadable, a folder, not a regular file, over ``limit``."""
     p = Path(path)
+    article = "an" if what[:1] in "AEFHILMNORSX" else "a"     # an STL, a PLY
     st = stat_asset_file(p, missing="file not found", unreadable="cannot read file",
-                         directory=f"is a directory, not a {what} file")
+                         directory=f"is a directory, not {article} {what} file")
     if st.st_size > limit:
         raise AssetError.at(p, f"file is {st.st_size} bytes; {what} files over "
                                f"{limit / 1024 ** 3:g} GiB are not loaded")
@@ -186,6 +187,8 @@ def _parse_header(p: Path, data: bytes) -> _Header:
             if len(words) != 3 or not words[2].isdigit() or not words[2].isascii():
                 raise AssetError.at(p, "bad element line: expected 'element <name> <count>'",
                                     line=lineno)
+            if len(words[2]) > 18:
+                raise AssetError.at(p, f"element count {words[2][:40]}... is absurdly large", line=lineno)
             if words[1] in names:
                 raise AssetError.at(p, f"element '{words[1][:40]}' is declared twice", line=lineno)
             names.add(words[1])
@@ -356,8 +359,9 @@ class _BinaryRows(_Table):
 
 
 class _AsciiRows(_Table):
-    """Rows of an ASCII element: the numbers of its lines (float64), where each property's
-    first number lies in every row, and the list counts; errors name the row's line."""
+    """Rows of an ASCII element: the numbers of its lines (int64 when every property is an
+    integer, else float64; (n, k) when the rows hold k scalars and no list), where each
+    property's first number lies in every row, the list counts; errors name the line."""
 
     def __init__(self, path: Path, el: _Element, vals: np.ndarray, pos: dict[int, np.ndarray],
                  counts: dict[int, np.ndarray], row_lines: np.ndarray):
@@ -372,6 +376,8 @@ class _AsciiRows(_Table):
                              line=int(self.row_lines[row]))
 
     def scalar(self, i: int) -> np.ndarray:
+        if self.vals.ndim == 2:                    # rows of scalars only: one column each
+            return self.vals[:, i]
         return self.vals[self.pos[i]]
 
     def uniform_list(self, i: int) -> np.ndarray | None:
@@ -652,9 +658,7 @@ def _ascii_element(p: Path, body: _AsciiBody, el: _Element, lines: np.ndarray) -
         vals = _slow_numbers(p, body, el, lines)
     n = len(lines)
     if scalars_only:
-        base = np.arange(n, dtype=np.int64) * k
-        pos = {i: base + i for i in range(k)}
-        return _AsciiRows(p, el, vals, pos, {}, row_lines)
+        return _AsciiRows(p, el, vals.reshape(n, k), {}, {}, row_lines)
     row_off = np.zeros(n, np.int64)
     np.cumsum(ntok[:-1], out=row_off[1:])
     row_end = row_off + ntok
@@ -743,7 +747,7 @@ def _decimals(text: bytes, total: int) -> np.ndarray | None:
         if int(places.max()) > 22:
             return None
     ints = _fromstring(text.translate(None, b".") if len(dots) else text, np.int64)
-    if ints is None or len(ints) != total or (total and int(np.abs(ints).max()) >= 2 ** 53):
+    if ints is None or len(ints) != total or int(ints.max()) >= 2 ** 53 or int(ints.min()) <= -2 ** 53:
         return None
     vals = ints / np.power(10.0, places)
     zero = np.flatnonzero(ints == 0)
@@ -990,10 +994,13 @@ def _fan(p: Path, counts: np.ndarray, flat: np.ndarray, warnings: Warnings) -> n
 
 
 def _strip_triangles(p: Path, t: _Table, n: int) -> np.ndarray:
-    """Triangles of ``tristrips`` rows: each row a strip, -1 restarts it, every other
-    triangle flipped; triangles repeating a vertex (strip stitching) are dropped."""
+    """Triangles of ``tristrips`` rows: each row a strip, -1 (the largest value of an
+    unsigned type) restarts it, every other triangle flipped; triangles repeating a vertex
+    (strip stitching) are dropped."""
     i = _index_list(p, t.el)
     counts, flat = t.flat_list(i)
+    if flat.dtype.kind == "u":
+        flat = np.where(flat == np.iinfo(flat.dtype).max, -1, flat.astype(np.int64))
     first = np.zeros(len(counts), np.int64)
     np.cumsum(counts[:-1], out=first[1:])
     _check_indices(t, lambda k: int(np.searchsorted(first, k, side="right")) - 1, flat, n, -1)

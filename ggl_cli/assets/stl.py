@@ -115,8 +115,8 @@ def _binary(p: Path, data: bytes, count: int) -> MeshData:
         raise AssetError.at(p, "no triangles: the binary STL declares 0 triangles")
     tri = np.frombuffer(data, _BINARY_TRIANGLE, count, 84)
     corners = tri["corners"].reshape(-1, 3)
-    bad = ~np.isfinite(corners).all(axis=1)
-    if bad.any():
+    if not np.isfinite(corners).all():
+        bad = ~np.isfinite(corners).all(axis=1)
         k = int(np.argmax(bad))
         raise AssetError.at(p, f"triangle {k // 3}: vertex {k % 3} is not finite "
                                f"({', '.join(f'{v:g}' for v in corners[k].tolist())})")
