@@ -38,8 +38,8 @@ in vec3 in_position;
 in vec3 in_color;
 uniform mat4 u_vp;
 out vec3 v_color;
-void main() { v_color = in_color; gl_Position = u_vp * vec4(in_position, 1.0); gl_PointSize = %f; }
-""" % SIZE
+void main() { v_color = in_color; gl_Position = u_vp * vec4(in_position, 1.0); gl_PointSize = SIZE; }
+""".replace("SIZE", f"{SIZE:f}")
 FRAG = """#version 330
 in vec3 v_color;
 out vec4 f_color;

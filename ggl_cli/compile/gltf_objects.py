@@ -225,7 +225,7 @@ def _kind(b: FrameBuilder, obj: m.SceneObject, info: ModelInfo, material: int | 
             hit = mats[mk] = material_params(b.library, info.key, doc, gmat)
         params = hit
         double = bool(gmat.double_sided) if gmat is not None else False
-    shading = obj.shading
+    shading: str = obj.shading
     if gmat is not None and gmat.unlit and obj.material is None and "shading" not in obj.model_fields_set:
         shading = "unlit"
     shading = draw_shading(shading, data)
