@@ -381,3 +381,47 @@ def test_hostile_model_files_are_exit_2_with_the_file_named_and_nothing_written(
     (tmp_path / "s.yaml").write_text(yaml.safe_dump(scene))
     r = ggl("render", tmp_path / "s.yaml", "-o", out)
     assert r.exit_code == 2 and name in r.output and not out.exists()
+
+
+@pytest.mark.gpu
+def test_frame_and_follow_rigs_address_a_files_nodes(tmp_path):
+    from ggl_cli.compile.evaluate import evaluate, frame_time
+    from ggl_cli.compile.frame import compile_frame
+    from ggl_cli.compile.nodes import node_frame, split_node_ref
+    from ggl_cli.assets.library import AssetLibrary
+    from ggl_cli.schema.validate import parse_scene_file
+    base = {"ggl": 1, "output": {"width": 64, "height": 64, "samples": 1},
+            "animation": {"fps": 4, "frames": 8},
+            "objects": [{"name": "arm", "mesh": str(ARM), "clip": "Wave", "position": [1, 0, 0]}]}
+    lib = AssetLibrary(use_disk_cache=False)
+
+    def camera(cam: dict, frame: int):
+        (tmp_path / "s.yaml").write_text(yaml.safe_dump({**base, "camera": cam}))
+        parsed = parse_scene_file(tmp_path / "s.yaml")
+        rl = compile_frame(parsed, lib, frame)
+        return parsed, rl.passes[-1], rl
+    # follow: the camera keeps its offset in the wrist's frame as the clip moves the wrist
+    parsed, *_ = camera({"rig": {"type": "follow", "object": "arm.Wrist", "offset": [0, 0, 2]}}, 0)
+    eyes = []
+    for k in (0, 3):
+        parsed, _, rl = camera({"rig": {"type": "follow", "object": "arm.Wrist", "offset": [0, 0, 2]}}, k)
+        inst = evaluate(parsed, frame_time(parsed.scene, k), k)
+        f = node_frame(parsed, lib, inst, split_node_ref(inst.objects, "arm.Wrist"))
+        main = next(p for p in rl.passes if p.data is not None and p.target.endswith("main") or p.name == "main")
+        eye = np.asarray(main.data.camera.eye)
+        assert np.allclose(eye, f[:3, 3] + f[:3, :3] @ [0, 0, 2], atol=1e-4)
+        eyes.append(eye)
+    assert np.linalg.norm(eyes[0] - eyes[1]) > 0.05          # the wrist moved, so did the camera
+    # frame: [arm.Wrist] encloses the vertices the wrist moves (the hand, at the top of the arm)
+    from ggl_cli.compile.nodes import node_spheres
+
+    def hand_offset(names):
+        parsed, _, rl = camera({"position": [0, 0.5, 3], "frame": names}, 0)
+        main = next(p for p in rl.passes if p.name == "main")
+        inst = evaluate(parsed, 0.0, 0)
+        hand = node_spheres(parsed, lib, inst, split_node_ref(inst.objects, "arm.Wrist"))[0]
+        clip = main.data.camera.view_projection.astype(np.float64) @ np.append(hand[:3], 1.0)
+        return float(np.linalg.norm(clip[:2] / clip[3])), hand
+    centred, hand = hand_offset(["arm.Wrist"])
+    assert hand[1] > 0.75 and 0.02 < hand[3] < 0.3             # the hand: high up, small
+    assert centred < 0.01 < 0.1 < hand_offset(["arm"])[0]

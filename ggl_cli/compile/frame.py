@@ -36,6 +36,14 @@ def compile_frame(parsed: ParsedScene, library: AssetLibrary, frame: int = 0,
                   aovs: tuple[str, ...] = ()) -> RenderList:
     """Frame ``frame`` of the scene; ``aovs`` (``writers.aov.AOV_NAMES``) adds their passes (``aov.py``)."""
     inst = evaluate(parsed, frame_time(parsed.scene, frame), frame)
+    rig = inst.camera.rig
+    if rig is not None and rig.type == "follow" and rig.object not in inst.objects.names:
+        from dataclasses import replace as _swap
+
+        from ..motion.rigs import camera_at
+        from .nodes import frame_reader  # following a glTF node: the model places it
+        inst = _swap(inst, camera=camera_at(inst.camera, inst.time, parsed.scene.animation, inst.objects,
+                                            frame_reader(parsed, library, inst)))
     if inst.camera.use is not None:    # a named camera, or a glTF file's
         from dataclasses import replace as _replace
 

@@ -296,3 +296,4 @@ def standin(library: AssetLibrary, key: str, obj: m.SceneObject, t: float = 0.0,
         box = np.zeros((8, 3), np.float32)
     return MeshData(positions=box, normals=np.zeros_like(box), uvs=np.zeros((8, 2), np.float32),
                     indices=np.zeros((0, 3), np.uint32), groups=(), source=doc.path)
+

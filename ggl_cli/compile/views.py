@@ -64,7 +64,9 @@ def view_instant(b: FrameBuilder, camera: m.Camera, width: int, height: int, sam
         camera = resolve(camera, b.parsed, b.library, inst.time)
     if camera.rig is not None:
         from ..motion.rigs import camera_at
-        camera = camera_at(camera, inst.time, b.parsed.scene.animation, inst.objects)
+        from .nodes import frame_reader
+        camera = camera_at(camera, inst.time, b.parsed.scene.animation, inst.objects,
+                           frame_reader(b.parsed, b.library, inst))
     output = inst.output.model_copy(update={"width": width, "height": height, "samples": samples,
                                             "background": inst.output.background if background is None
                                             else background})

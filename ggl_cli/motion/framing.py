@@ -117,7 +117,12 @@ def frame_instant(inst, parsed, library):
         from ..compile.objects import placement
         spheres = placement(parsed, library, table, inst.time).spheres
         if cam.frame != "all":
-            spheres = spheres[subtree(table.parents, _roots(parsed, table, cam.frame))]
+            from ..compile.nodes import node_spheres, split_node_ref
+            refs = {name: split_node_ref(table, name) for name in cam.frame}
+            plain = [name for name in cam.frame if refs[name] is None]
+            parts = [spheres[subtree(table.parents, _roots(parsed, table, plain))]] if plain else []
+            parts += [node_spheres(parsed, library, inst, ref) for ref in refs.values() if ref is not None]
+            spheres = np.concatenate(parts, axis=0) if parts else np.zeros((0, 4))
     else:
         spheres = np.zeros((0, 4))
         if cam.frame != "all":

@@ -152,8 +152,12 @@ def find_object(table, name: str) -> int:
         raise SceneError(f"camera.rig.object: no object named '{name}' (objects: {known or 'none'})") from None
 
 
-def follow(rig: m.FollowRig, table) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    frame = object_frame(table, find_object(table, rig.object))
+def follow(rig: m.FollowRig, table, frame_of=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``frame_of(name)``: the frame of a glTF node ``<object>.<node>`` (``compile/nodes.py``)."""
+    if rig.object not in table.names and frame_of is not None:
+        frame = frame_of(rig.object)
+    else:
+        frame = object_frame(table, find_object(table, rig.object))
     rot, origin = frame[:3, :3], frame[:3, 3]
     pos = origin + rot @ _vec(rig.offset)
     target = origin + rot @ _vec(rig.look_offset)
@@ -177,19 +181,23 @@ def first_person(rig: m.FirstPersonRig) -> tuple[np.ndarray, np.ndarray, np.ndar
     return pos, pos + d, up_for(d, heading)
 
 
-def camera_at(camera: m.Camera, t: float, animation: m.Animation | None, table) -> m.Camera:
+def camera_at(camera: m.Camera, t: float, animation: m.Animation | None, table, frame_of=None) -> m.Camera:
     """``camera`` with ``position``, ``target`` and ``up`` set by its rig at time ``t``
     (seconds); ``table`` is the instant's :class:`~ggl_cli.compile.evaluate.ObjectTable`
-    (the follow rig's object). Unchanged without a rig."""
+    (the follow rig's object; a glTF node's frame comes from ``frame_of``, and without it such
+    a rig is left for the compiler, which has the model). Unchanged without a rig."""
     rig = camera.rig
     if rig is None:
+        return camera
+    if isinstance(rig, m.FollowRig) and frame_of is None and rig.object not in table.names \
+            and "." in rig.object:
         return camera
     if isinstance(rig, m.OrbitRig):
         pos, target, up = orbit(rig, t, animation)
     elif isinstance(rig, m.PathRig):
         pos, target, up = path(rig, t, animation)
     elif isinstance(rig, m.FollowRig):
-        pos, target, up = follow(rig, table)
+        pos, target, up = follow(rig, table, frame_of)
     else:
         pos, target, up = first_person(rig)
     return camera.model_copy(update={"position": _tuple(pos), "target": _tuple(target), "up": _tuple(up)})

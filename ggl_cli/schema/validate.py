@@ -158,7 +158,13 @@ def _semantic_diagnostics(scene: m.Scene, marks: Marks, path: Path) -> list[Diag
     object_names = [n for n, loc in names.items() if loc[0] == "objects"]
     cam = scene.camera
 
+    gltf_names = {o.name for o, _ in m.iter_objects(scene.objects)
+                  if o.name is not None and o.mesh.lower().endswith((".gltf", ".glb"))}
+
     def check_object(name: str, loc: Loc, what: str) -> None:
+        parts = name.split(".")
+        if name not in object_names and any(".".join(parts[:k]) in gltf_names for k in range(1, len(parts))):
+            return                     # <glTF object>.<node>: the node is looked up when compiled
         if name not in object_names:
             from .error_map import suggest
             add(loc, f"{what}: unknown object '{name}'{suggest(name, object_names)} "
