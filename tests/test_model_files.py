@@ -385,10 +385,10 @@ def test_hostile_model_files_are_exit_2_with_the_file_named_and_nothing_written(
 
 @pytest.mark.gpu
 def test_frame_and_follow_rigs_address_a_files_nodes(tmp_path):
+    from ggl_cli.assets.library import AssetLibrary
     from ggl_cli.compile.evaluate import evaluate, frame_time
     from ggl_cli.compile.frame import compile_frame
     from ggl_cli.compile.nodes import node_frame, split_node_ref
-    from ggl_cli.assets.library import AssetLibrary
     from ggl_cli.schema.validate import parse_scene_file
     base = {"ggl": 1, "output": {"width": 64, "height": 64, "samples": 1},
             "animation": {"fps": 4, "frames": 8},
@@ -407,7 +407,7 @@ def test_frame_and_follow_rigs_address_a_files_nodes(tmp_path):
         parsed, _, rl = camera({"rig": {"type": "follow", "object": "arm.Wrist", "offset": [0, 0, 2]}}, k)
         inst = evaluate(parsed, frame_time(parsed.scene, k), k)
         f = node_frame(parsed, lib, inst, split_node_ref(inst.objects, "arm.Wrist"))
-        main = next(p for p in rl.passes if p.data is not None and p.target.endswith("main") or p.name == "main")
+        main = next(p for p in rl.passes if (p.data is not None and p.target.endswith("main")) or p.name == "main")
         eye = np.asarray(main.data.camera.eye)
         assert np.allclose(eye, f[:3, 3] + f[:3, :3] @ [0, 0, 2], atol=1e-4)
         eyes.append(eye)
