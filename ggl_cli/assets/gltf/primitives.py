@@ -76,11 +76,20 @@ def _flat(prim: Primitive, tris: np.ndarray) -> tuple[dict[str, np.ndarray | Non
         out[name] = None if arr is None else np.ascontiguousarray(arr[corners])
     pos = out["positions"]
     assert pos is not None
-    p = pos.reshape(-1, 3, 3).astype(np.float64)
-    n = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
-    length = np.linalg.norm(n, axis=1, keepdims=True)
-    n = np.where(length > 0, n / np.where(length > 0, length, 1.0), np.array([0.0, 0.0, 1.0]))
-    out["normals"] = np.repeat(n, 3, axis=0).astype(np.float32)
+    p = np.asarray(pos, np.float32).reshape(-1, 3, 3)
+    e1 = p[:, 1] - p[:, 0]
+    e2 = p[:, 2] - p[:, 0]
+    n = np.empty_like(e1)          # the cross product by components: np.cross is several times slower
+    n[:, 0] = e1[:, 1] * e2[:, 2] - e1[:, 2] * e2[:, 1]
+    n[:, 1] = e1[:, 2] * e2[:, 0] - e1[:, 0] * e2[:, 2]
+    n[:, 2] = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+    length = np.sqrt(np.einsum("ij,ij->i", n, n))
+    ok = length > 0
+    n[ok] /= length[ok, None]
+    n[~ok] = (0.0, 0.0, 1.0)       # a degenerate triangle faces +Z
+    normals = np.empty((len(n), 3, 3), np.float32)
+    normals[:] = n[:, None, :]
+    out["normals"] = normals.reshape(-1, 3)
     return out, np.arange(len(corners), dtype=np.uint32).reshape(-1, 3)
 
 
@@ -115,10 +124,9 @@ def primitive_mesh(prim: Primitive, source: str, material: str | None,
     colors = arrays["colors"]
     joints = arrays["joints"]
     weights = arrays["weights"]
+    # the file's normals as they are: the surface shaders normalise per pixel (quantized ones
+    # are not quite unit length), as the glTF Sample Viewer does
     normals = np.asarray(arrays["normals"], np.float32)
-    if mode == "triangles":                      # unit normals (quantized ones are not quite)
-        length = np.linalg.norm(normals, axis=1, keepdims=True)
-        normals = np.where(length > 0, normals / np.where(length > 0, length, 1.0), normals).astype(np.float32)
     return MeshData(
         positions=np.asarray(arrays["positions"], np.float32),
         normals=normals,
