@@ -154,9 +154,10 @@ def worker(kind: str, path: str, cache_root: str) -> dict:
         geoms: list = list(m.geometry.values()) if hasattr(m, "geometry") else [m]   # a GLB: a Scene
         return {"s": dt, "triangles": int(sum(len(g.faces) for g in geoms))}
     if path.lower().endswith(".glb"):
-        import ggl_cli.assets.gltf.primitives  # noqa: F401  (imports before the clock: a render has made
-        import ggl_cli.assets.library  # noqa: F401         them, the scene's schema included)
-        import ggl_cli.io.paths  # noqa: F401
+        # imports before the clock: a render has made them, the scene's schema included
+        import ggl_cli.assets.gltf.primitives
+        import ggl_cli.assets.library
+        import ggl_cli.io.paths
         import ggl_cli.schema.models  # noqa: F401
         if kind == "ggl":
             t = time.perf_counter()
