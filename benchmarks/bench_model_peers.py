@@ -24,7 +24,6 @@ import io
 import json
 import os
 import shutil
-import statistics
 import struct
 import subprocess
 import sys
@@ -37,7 +36,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from bench_peers import venv_python  # noqa: E402
+from bench_peers import keep_images, venv_python, warm_and_cold  # noqa: E402
 
 W, H = 1280, 720
 F3D_SCRIPT = """
@@ -153,20 +152,8 @@ def main() -> None:
                 raise SystemExit(f"{name} failed ({proc.returncode}):\n{proc.stderr[-2000:]}")
             return dt
 
-        results = {}
-        for cold in (False, True):
-            for name in cmds:                          # warm-up: byte-code, driver caches, ggl's disk cache
-                run(name, cold=False)
-            times: dict[str, list[float]] = {k: [] for k in cmds}
-            for _ in range(repeat):
-                for name in cmds:
-                    times[name].append(run(name, cold))
-            results["cold" if cold else "warm"] = {k: statistics.median(v) for k, v in times.items()}
-        if "--keep" in sys.argv:
-            keep = Path(sys.argv[sys.argv.index("--keep") + 1])
-            keep.mkdir(parents=True, exist_ok=True)
-            for name in cmds:
-                shutil.copy(tmp / f"{name}.png", keep / f"{name}.png")
+        results = warm_and_cold(list(cmds), run, repeat)
+        keep_images(cmds, tmp)
         print(f"GLB of {tris} triangles with five 2048x2048 JPEG maps, {W}x{H}, whole process to a PNG, "
               f"median of {repeat} alternated runs:")
         for cond, med in results.items():

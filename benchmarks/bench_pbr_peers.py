@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import os
 import shutil
-import statistics
 import subprocess
 import sys
 import tempfile
@@ -35,7 +34,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "assets"))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from bench_peers import EYE, FOV, TARGET, H, W, venv_python, write_obj  # noqa: E402
+from bench_peers import EYE, FOV, TARGET, H, W, keep_images, venv_python, warm_and_cold, write_obj  # noqa: E402
 from make_assets import studio_hdr  # type: ignore[import-not-found]  # noqa: E402
 
 from ggl_cli.assets.hdr import write_hdr  # noqa: E402
@@ -101,20 +100,8 @@ def main() -> None:
                 raise SystemExit(f"{name} failed ({proc.returncode}):\n{proc.stderr[-2000:]}")
             return dt
 
-        results = {}
-        for cold in (False, True):
-            for name in cmds:                          # warm-up: byte-code, driver caches, the HDR caches
-                run(name, cold=False)
-            times: dict[str, list[float]] = {k: [] for k in cmds}
-            for _ in range(repeat):
-                for name in cmds:
-                    times[name].append(run(name, cold))
-            results["cold" if cold else "warm"] = {k: statistics.median(v) for k, v in times.items()}
-        if "--keep" in sys.argv:
-            keep = Path(sys.argv[sys.argv.index("--keep") + 1])
-            keep.mkdir(parents=True, exist_ok=True)
-            for name in cmds:
-                shutil.copy(tmp / f"{name}.png", keep / f"{name}.png")
+        results = warm_and_cold(list(cmds), run, repeat)
+        keep_images(cmds, tmp)
         print(f"{tris} triangles, metallic 1 roughness 0.3, 2048x1024 HDR lighting and background, {W}x{H}, "
               f"whole process to a PNG, median of {repeat} alternated runs:")
         for cond, med in results.items():

@@ -94,6 +94,32 @@ def venv_python(name: str) -> Path:
     return py
 
 
+def warm_and_cold(names, run, repeat: int) -> dict[str, dict[str, float]]:
+    """Medians of ``repeat`` alternated ``run(name, cold)`` timings per name, warm (caches
+    filled by a first run of each) then cold: ``{"warm": {name: s}, "cold": {name: s}}``."""
+    results = {}
+    for cold in (False, True):
+        for name in names:                     # warm-up: byte-code, driver caches, disk caches
+            run(name, False)
+        times: dict[str, list[float]] = {k: [] for k in names}
+        for _ in range(repeat):
+            for name in names:
+                times[name].append(run(name, cold))
+        results["cold" if cold else "warm"] = {k: statistics.median(v) for k, v in times.items()}
+    return results
+
+
+def keep_images(names, tmp: Path) -> None:
+    """``--keep DIR``: copy each tool's ``<name>.png`` there, to look at them side by side."""
+    if "--keep" not in sys.argv:
+        return
+    import shutil
+    keep = Path(sys.argv[sys.argv.index("--keep") + 1])
+    keep.mkdir(parents=True, exist_ok=True)
+    for name in names:
+        shutil.copy(tmp / f"{name}.png", keep / f"{name}.png")
+
+
 def write_obj(path: Path) -> int:
     from ggl_cli.assets.primitives import sphere
     m = sphere(224, 224)

@@ -51,16 +51,8 @@ def node_frame(parsed, library: AssetLibrary, inst, ref: tuple[int, str]) -> np.
     """(4, 4) a glTF node's world matrix at the instant with its scale removed (as a follow
     rig reads an object's)."""
     _, ps, n, model = _node_pose(parsed, library, inst, ref)
-    world = model @ ps.world[n]
-    u, _, vt = np.linalg.svd(world[:3, :3])
-    rot = u @ vt
-    if np.linalg.det(rot) < 0:
-        u[:, -1] *= -1
-        rot = u @ vt
-    out = np.eye(4)
-    out[:3, :3] = rot
-    out[:3, 3] = world[:3, 3]
-    return out
+    from ..motion.rigs import unscaled
+    return unscaled(model @ ps.world[n])
 
 
 def node_spheres(parsed, library: AssetLibrary, inst, ref: tuple[int, str]) -> np.ndarray:

@@ -132,6 +132,12 @@ def object_frame(table, index: int) -> np.ndarray:
     world = np.eye(4)
     for j in reversed(chain):
         world = world @ tf.trs(table.position[j], table.rotation[j], table.scale[j])
+    return unscaled(world)
+
+
+def unscaled(world: np.ndarray) -> np.ndarray:
+    """(4, 4) ``world`` with its scale removed: the nearest rotation (polar decomposition) and
+    the translation."""
     u, _, vt = np.linalg.svd(world[:3, :3])
     rot = u @ vt
     if np.linalg.det(rot) < 0:          # not with positive scales; kept a rotation all the same
