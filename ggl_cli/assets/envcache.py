@@ -53,8 +53,9 @@ class EnvironmentDiskCache:
     def path(self, key: str) -> Path:
         return self.root / key[:2] / f"{key}{SUFFIX}"
 
-    def load(self, key: str) -> dict[str, np.ndarray] | None:
-        """The arrays stored under ``key`` (read into memory), or None."""
+    def load(self, key: str, copy: bool = True) -> dict[str, np.ndarray] | None:
+        """The arrays stored under ``key`` (read into memory), or None. ``copy=False``: read-only
+        views of the entry (a big one stays memory-mapped while they live)."""
         path = self.path(key)
         try:
             with open(path, "rb") as f:
@@ -77,12 +78,15 @@ class EnvironmentDiskCache:
                 end = offset + count * np.dtype(dtype).itemsize
                 if any(x < 0 for x in shape) or offset % ALIGN or end > header["size"]:
                     raise ValueError(f"bad array {name}")
-                out[name] = np.frombuffer(buf, dtype, count=count, offset=offset).reshape(shape).copy()
+                if copy:        # no view may outlive this loop: the map is closed below
+                    out[name] = np.frombuffer(buf, dtype, count=count, offset=offset).reshape(shape).copy()
+                else:
+                    out[name] = np.frombuffer(buf, dtype, count=count, offset=offset).reshape(shape)
         except Exception:
             self._damaged(path)
             return None
         finally:
-            if hasattr(buf, "close"):
+            if copy and hasattr(buf, "close"):
                 buf.close()
         self.hits += 1
         _touch(path)

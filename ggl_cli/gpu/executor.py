@@ -368,7 +368,7 @@ class Executor:
         from .mipmaps import mip_chain
         disk = self._env_disk()
         key = texture_cache_key(ref)
-        stored = disk.load(key) if disk is not None else None
+        stored = disk.load(key, copy=False) if disk is not None else None
         if stored is not None and "level0" in stored and all(f"level{i}" in stored for i in range(len(stored))):
             levels = [stored[f"level{i}"] for i in range(len(stored))]
             return levels[0], levels[1:]

@@ -205,7 +205,7 @@ class TextureManager:
                 pixels = np.ascontiguousarray(image_fn().pixels[::-1])   # row 0 = bottom for GL
             height, width = pixels.shape[:2]
             fmt = GL_SRGB8_ALPHA8 if ref.srgb else GL_RGBA8
-            tex = self.ctx.texture((width, height), 4, pixels.tobytes(), internal_format=fmt)
+            tex = self.ctx.texture((width, height), 4, np.ascontiguousarray(pixels), internal_format=fmt)
             if ref.mipmaps:
                 if not upload_mipmaps(tex, pixels, fmt, ref.srgb, levels or None):
                     tex.build_mipmaps()
