@@ -221,6 +221,10 @@ class AssetLibrary:
             return None
         return file_tangents(self.gltf(fkey).meshes[mi].primitives[pi], mesh)
 
+    def loaded_model(self, key: str):
+        """The glTF Document under file key ``key`` if it is loaded (no loading, no stats)."""
+        return self._models.get(key)
+
     def loaded_mesh(self, key: str) -> MeshData | None:
         """The mesh under ``key`` if it is loaded (no loading, no stats)."""
         return self._meshes.get(key)

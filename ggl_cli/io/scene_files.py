@@ -115,9 +115,16 @@ def scene_files(scene: Any, base_dir: Path, library=None, texture_keys=()) -> li
     for f in declared_files(scene, base_dir):
         files.add(Path(os.path.abspath(f.path)))
         if f.kind == "mesh" and library is not None:
-            data = library.loaded_mesh(library.mesh_key(f.written, base_dir))
+            key = library.mesh_key(f.written, base_dir)
+            doc = library.loaded_model(key)          # a glTF file: its buffers and image files
+            if doc is not None:
+                files.update(Path(os.path.abspath(p)) for p in doc.dependencies)
+                continue
+            data = library.loaded_mesh(key)
             if data is not None:
                 files.update(Path(os.path.abspath(p)) for p in data.dependencies)
                 files.update(Path(os.path.abspath(mt.texture)) for mt in data.materials.values() if mt.texture)
-    files.update(Path(os.path.abspath(key_path(k))) for k in texture_keys)
+    from ..assets.models import GLTF_IMAGE_PREFIX
+    files.update(Path(os.path.abspath(key_path(k))) for k in texture_keys
+                 if not k.startswith(GLTF_IMAGE_PREFIX))     # images inside a glTF file: that file
     return sorted(files)
