@@ -121,3 +121,28 @@ def test_image_fixture_and_bad_scenes(pytester):
 def test_plugin_options_are_registered(pytester):
     res = pytester.runpytest_subprocess("--help")
     res.stdout.fnmatch_lines(["*--ggl-update-goldens*"])
+
+
+@pytest.mark.slow
+def test_a_model_file_golden_through_the_fixture(pytester):
+    """An asset pipeline's own test suite: ``ggl_scene_golden("model.ply")`` golden-tests a
+    model file in its default scene, no scene file written."""
+    from pathlib import Path
+    scan = Path(__file__).resolve().parents[1] / "assets" / "models" / "scan_small.ply"
+    (pytester.path / "scan.ply").write_bytes(scan.read_bytes())
+    pytester.makepyfile(test_model="""
+        def test_scan(ggl_scene_golden):
+            r = ggl_scene_golden("scan.ply")
+            assert r.renderlist.width == 640
+        """)
+    res = pytester.runpytest_subprocess("-p", "no:cacheprovider", "--ggl-update-goldens")
+    res.assert_outcomes(passed=1)
+    assert (pytester.path / "goldens" / "scan.png").is_file()
+    pytester.runpytest_subprocess("-p", "no:cacheprovider").assert_outcomes(passed=1)
+    head, body = scan.read_text().split("end_header\n")
+    rows = [ln.split() for ln in body.splitlines() if ln.strip()]
+    moved = "\n".join(" ".join([r[2], r[1], r[0], *r[3:]]) for r in rows)      # a changed export: x and z swapped
+    (pytester.path / "scan.ply").write_text(head + "end_header\n" + moved + "\n")
+    res = pytester.runpytest_subprocess("-p", "no:cacheprovider")
+    res.assert_outcomes(failed=1)
+    res.stdout.fnmatch_lines(["*scan.png differs*"])
