@@ -259,7 +259,8 @@ def file_lights(parsed, library: AssetLibrary, inst) -> tuple:
     lights in world space (a light shines along its node's -Z). Point and spot lights fall
     off with the inverse square of the distance (the extension's ``range`` cut-off is not
     applied); a spot's cone angles are the extension's half angles doubled (scene cones are
-    whole angles). Intensities are used as given (candela, lux), like the Sample Viewer."""
+    whole angles) and its exponent 2: the contract's cone factor t^2 is the extension's
+    smooth falloff. Intensities are used as given (candela, lux), like the Sample Viewer."""
     table = inst.objects
     idx = [i for i, obj in enumerate(table.objects) if is_model(obj)]
     if not idx:
@@ -294,6 +295,7 @@ def file_lights(parsed, library: AssetLibrary, inst) -> tuple:
                 outer = min(179.0, max(1e-3, 2.0 * float(np.degrees(lt.outer_cone))))
                 inner = min(outer - 1e-3, 2.0 * float(np.degrees(lt.inner_cone)))
                 out.append(m.SpotLight(type="spot", position=pos, direction=direction, inner_cone=max(0.0, inner),
-                                       outer_cone=outer, attenuation=m.Attenuation(constant=0.0, linear=0.0,
-                                                                                   quadratic=1.0), **common))
+                                       outer_cone=outer, exponent=2.0,     # the extension's cone: t squared
+                                       attenuation=m.Attenuation(constant=0.0, linear=0.0, quadratic=1.0),
+                                       **common))
     return tuple(out)
