@@ -280,7 +280,7 @@ def test_khr_lights_punctual_lights_join_the_scene(render_dict, tmp_path):
     spot = [{"type": "spot", "intensity": 8, "spot": {"innerConeAngle": 0.05, "outerConeAngle": 0.3}}]
     img = render_dict(_gltf_scene(quad_glb(tmp_path / "spot.glb", [lit_node], spot)))
     half = 4 * np.tan(np.radians(22.5))              # the view's half height at the quad: 48 px span
-    px = lambda r: int(round(24 + r / half * 24))    # noqa: E731  (world x on the quad -> column)
+    px = lambda r: round(24 + r / half * 24)         # noqa: E731  (world x on the quad -> column)
     assert img[24, 24].min() > 60
     assert img[24, px(0.75)].max() < 3 and img[24, px(0.45)].mean() < img[24, px(0.1)].mean()
 
