@@ -214,6 +214,8 @@ class MaterialParams:
     # rotation (a column-major 3x3, replacing uv_scale and uv_offset)
     uv_set: int = 0
     uv_matrix: tuple[float, ...] | None = None
+    #: pbr maps (their field names) that read the other uv set, untransformed
+    other_uv_maps: tuple[str, ...] = ()
 
     @property
     def transparent(self) -> bool:

@@ -6,6 +6,30 @@ in vec3 v_world;
 in vec3 v_normal;
 in vec2 v_uv;
 in vec3 v_color;
+#ifdef UV_OTHER
+in vec2 v_uv2;
+#endif
+// which uv set each pbr map reads (glTF texCoord; compile/materials.py OTHER_UV_DEFINES)
+#ifdef UV2_MR
+#define UV_MR v_uv2
+#else
+#define UV_MR v_uv
+#endif
+#ifdef UV2_NORMAL
+#define UV_NORMAL v_uv2
+#else
+#define UV_NORMAL v_uv
+#endif
+#ifdef UV2_OCCLUSION
+#define UV_OCCLUSION v_uv2
+#else
+#define UV_OCCLUSION v_uv
+#endif
+#ifdef UV2_EMISSIVE
+#define UV_EMISSIVE v_uv2
+#else
+#define UV_EMISSIVE v_uv
+#endif
 
 uniform vec3 u_mat_ambient;
 uniform vec3 u_mat_diffuse;
@@ -96,7 +120,7 @@ void main() {
     vec3 T = normalize(v_tangent.xyz - Ng * dot(Ng, v_tangent.xyz));
     vec3 B = v_tangent.w * cross(Ng, T);
     if (!gl_FrontFacing) { T = -T; B = -B; Ng = -Ng; }
-    vec3 tn = texture(u_normal_map, v_uv).rgb * 2.0 - 1.0;
+    vec3 tn = texture(u_normal_map, UV_NORMAL).rgb * 2.0 - 1.0;
     tn.xy *= u_normal_scale;
     N = normalize(tn.x * T + tn.y * B + tn.z * Ng);
 #else
@@ -105,7 +129,7 @@ void main() {
     float roughness = u_roughness;
     float metallic = u_metallic;
 #ifdef HAS_MR_MAP
-    vec4 mr = texture(u_mr_map, v_uv);
+    vec4 mr = texture(u_mr_map, UV_MR);
     roughness *= mr.g;
     metallic *= mr.b;
 #endif
@@ -118,11 +142,11 @@ void main() {
     roughness = clamp(roughness, 0.045, 1.0);
     float occlusion = 1.0;
 #ifdef HAS_OCCLUSION_MAP
-    occlusion = 1.0 + u_occlusion_strength * (texture(u_occlusion_map, v_uv).r - 1.0);
+    occlusion = 1.0 + u_occlusion_strength * (texture(u_occlusion_map, UV_OCCLUSION).r - 1.0);
 #endif
     vec3 emissive = u_mat_emissive;
 #ifdef HAS_EMISSIVE_MAP
-    emissive *= texture(u_emissive_map, v_uv).rgb;
+    emissive *= texture(u_emissive_map, UV_EMISSIVE).rgb;
 #endif
     vec3 color = pbr_shade(v_world, N, u_base_color * v_color * tex, metallic, roughness, occlusion) + emissive;
     tex = vec3(1.0);                    // the base colour already holds it; emissive is not textured by it

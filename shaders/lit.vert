@@ -34,6 +34,9 @@ uniform vec3 u_mat_diffuse;
 out vec3 v_world;
 out vec3 v_normal;
 out vec2 v_uv;
+#ifdef UV_OTHER
+out vec2 v_uv2;            // the other uv set, for maps that read it (glTF texCoord), untransformed
+#endif
 out vec3 v_color;          // vertex colour, or the lit colour with PER_VERTEX
 
 #if defined(PER_VERTEX) && !defined(UNLIT)
@@ -64,6 +67,13 @@ void main() {
     vec2 uv_in = in_uv1;
 #else
     vec2 uv_in = in_uv;
+#endif
+#ifdef UV_OTHER
+#ifdef UV_SET_1
+    v_uv2 = in_uv;
+#else
+    v_uv2 = in_uv1;
+#endif
 #endif
 #ifdef UV_TRANSFORM
     v_uv = (u_uv_matrix * vec3(uv_in, 1.0)).xy;

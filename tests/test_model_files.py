@@ -433,3 +433,49 @@ def test_frame_and_follow_rigs_address_a_files_nodes(tmp_path):
     centred, hand = hand_offset(["arm.Wrist"])
     assert hand[1] > 0.75 and 0.02 < hand[3] < 0.3             # the hand: high up, small
     assert centred < 0.01 < 0.1 < hand_offset(["arm"])[0]
+
+
+@pytest.mark.gpu
+def test_a_map_on_the_other_uv_set_reads_it(render_dict, tmp_path):
+    """An occlusion map on TEXCOORD_1 while the base colour is on TEXCOORD_0 (lightmapped AO, as
+    exporters write it): the occlusion reads set 1."""
+    import io
+    png_img = io.BytesIO()
+    half = np.zeros((8, 8, 3), np.uint8)
+    half[:, 4:] = 255                                   # occlusion: left half black, right half white
+    Image.fromarray(half).save(png_img, "PNG")
+    img_bytes = png_img.getvalue()
+    pos = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], np.float32)
+    nrm = np.tile(np.array([0, 0, 1], np.float32), (4, 1))
+    uv0 = np.array([[0, 1], [1, 1], [1, 0], [0, 0]], np.float32)            # spans the image
+    uv1 = np.full((4, 2), 0.9, np.float32)                                   # always the white half
+    idx = np.array([0, 1, 2, 0, 2, 3], np.uint16)
+    parts = [pos.tobytes(), nrm.tobytes(), uv0.tobytes(), uv1.tobytes(), idx.tobytes(), img_bytes]
+    views, off = [], 0
+    for p in parts:
+        views.append({"buffer": 0, "byteOffset": off, "byteLength": len(p)})
+        off += len(p) + (-len(p)) % 4
+    binary = b"".join(p + b"\0" * ((-len(p)) % 4) for p in parts)
+
+    def doc(texcoord: int) -> dict:
+        return {"asset": {"version": "2.0"}, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+                "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2,
+                                                           "TEXCOORD_1": 3}, "indices": 4, "material": 0}]}],
+                "materials": [{"pbrMetallicRoughness": {"metallicFactor": 0, "roughnessFactor": 1},
+                               "occlusionTexture": {"index": 0, "texCoord": texcoord}}],
+                "textures": [{"source": 0}], "images": [{"bufferView": 5, "mimeType": "image/png"}],
+                "accessors": [{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3",
+                               "min": [-1, -1, 0], "max": [1, 1, 0]},
+                              {"bufferView": 1, "componentType": 5126, "count": 4, "type": "VEC3"},
+                              {"bufferView": 2, "componentType": 5126, "count": 4, "type": "VEC2"},
+                              {"bufferView": 3, "componentType": 5126, "count": 4, "type": "VEC2"},
+                              {"bufferView": 4, "componentType": 5123, "count": 6, "type": "SCALAR"}],
+                "bufferViews": views, "buffers": [{"byteLength": len(binary)}]}
+    shots = {}
+    for tc in (0, 1):
+        scene = _gltf_scene(write_glb(tmp_path / f"ao{tc}.glb", doc(tc), binary))
+        scene["lights"] = [{"type": "ambient", "intensity": 3.0}]
+        shots[tc] = render_dict(scene)
+    left, right = (16, 14), (16, 34)
+    assert shots[0][left].max() < 5 < shots[0][right].min()                 # set 0: the image's halves
+    assert shots[1][left].min() > 20 and np.allclose(shots[1][left], shots[1][right], atol=2)   # set 1: white

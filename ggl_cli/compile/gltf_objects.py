@@ -99,12 +99,17 @@ def material_params(library: AssetLibrary, fkey: str, doc: Document, mat: Materi
             offset = (float(t.offset[0]), float(1.0 - t.scale[1] - t.offset[1]))
         else:
             matrix = tuple(float(x) for x in uv_matrix(t).T.reshape(-1))    # column-major
+    other = tuple(name for name, info in (("metallic_roughness_texture", mat.metallic_roughness_texture),
+                                          ("normal_texture", mat.normal_texture),
+                                          ("occlusion_texture", mat.occlusion_texture),
+                                          ("emissive_texture", mat.emissive_texture))
+                  if info is not None and info.texcoord != uv_set)
     blend = {"OPAQUE": "opaque", "MASK": "cutoff", "BLEND": "transparent"}[mat.alpha_mode]
     return MaterialParams(
         ambient=base, diffuse=base, specular=(0.0, 0.0, 0.0), shininess=32.0,
         emissive=(float(mat.emissive[0]), float(mat.emissive[1]), float(mat.emissive[2])),
         texture=_texture(library, fkey, doc, mat.base_color_texture, True),
-        uv_scale=scale, uv_offset=offset, uv_matrix=matrix, uv_set=uv_set,
+        uv_scale=scale, uv_offset=offset, uv_matrix=matrix, uv_set=uv_set, other_uv_maps=other,
         opacity=float(mat.base_color[3]),
         alpha_cutoff=float(mat.alpha_cutoff) if blend == "cutoff" else None,
         blend=blend,  # type: ignore[arg-type]
@@ -229,9 +234,9 @@ def _kind(b: FrameBuilder, obj: m.SceneObject, info: ModelInfo, material: int | 
     if gmat is not None and gmat.unlit and obj.material is None and "shading" not in obj.model_fields_set:
         shading = "unlit"
     shading = draw_shading(shading, data)
-    if params.uv_set == 1 and data.uvs1 is None:
+    if (params.uv_set == 1 or params.other_uv_maps) and data.uvs1 is None:    # no second set: all read set 0
         from dataclasses import replace
-        params = replace(params, uv_set=0)
+        params = replace(params, uv_set=0, other_uv_maps=())
     prog = surface_program(shading, params.texture is not None, data.colors is not None, params,
                            shadows if obj.receive_shadows else (), environment=env)
     extra, vdefines, uniforms = mode_extras(data, obj.point_size)

@@ -50,6 +50,9 @@ def target_name(name: str) -> str:
 TEXTURE_SLOT, ALPHA_MAP_SLOT, MR_SLOT, NORMAL_SLOT = 0, 1, 2, 3
 OCCLUSION_SLOT, EMISSIVE_SLOT, ENV_SPECULAR_SLOT, ENV_IRRADIANCE_SLOT, BRDF_LUT_SLOT = 8, 9, 10, 11, 12
 ROUGHNESS_SLOT, METALLIC_SLOT = 13, 14          # MTL map_Pr, map_Pm
+#: the define that makes a pbr map read the other uv set (``MaterialParams.other_uv_maps``)
+OTHER_UV_DEFINES = {"metallic_roughness_texture": "UV2_MR", "normal_texture": "UV2_NORMAL",
+                    "occlusion_texture": "UV2_OCCLUSION", "emissive_texture": "UV2_EMISSIVE"}
 #: ``u_alpha_weights`` by ``MaterialParams.alpha_channel``: alpha = dot(texel, weights).
 ALPHA_WEIGHTS = {"a": (0.0, 0.0, 0.0, 1.0), "luma": (0.2126, 0.7152, 0.0722, 0.0)}
 AlphaChannel = Literal["a", "luma"]
@@ -120,6 +123,10 @@ def surface_program(shading: str, textured: bool, vertex_colors: bool,
         defines["UV_TRANSFORM"] = "1"
     if material is not None and material.uv_set == 1:
         defines["UV_SET_1"] = "1"
+    if material is not None and material.other_uv_maps:
+        defines["UV_OTHER"] = "1"
+        for field_name in material.other_uv_maps:
+            defines[OTHER_UV_DEFINES[field_name]] = "1"
     if material is not None and material.blend != "opaque":
         defines["TRANSPARENT" if material.transparent else "ALPHA_CUTOFF"] = "1"
         if material.alpha_texture is not None:
