@@ -26,7 +26,7 @@ SCAN_SMALL = ROOT / "assets" / "models" / "scan_small.ply"
 def _clean_model_options(monkeypatch, tmp_path):
     """The model scene's options live in an environment variable (for worker processes):
     every test starts without one."""
-    monkeypatch.delenv("GGL_MODEL_SCENE", raising=False)
+    monkeypatch.setenv("GGL_MODEL_SCENE", "")       # empty: no options; removed again after the test
     monkeypatch.chdir(tmp_path)
 
 

@@ -92,8 +92,9 @@ def test(
                               strict=strict, use_cache=not no_cache,
                               blob_threshold=blob_threshold, blob_erode=blob_erode)
         files = expand_scenes(scenes)
-        from ..io.model_scene import set_model_options
-        set_model_options(size, False, views)
+        from ..io.model_scene import is_model_file, set_model_options
+        if any(is_model_file(f) for f in files):       # model files: their scene's size and views
+            set_model_options(size, False, views)
         with GoldenRunner(options) as runner:
             run = runner.run(files)
         for w in run.warnings:
