@@ -36,6 +36,7 @@ def compile_frame(parsed: ParsedScene, library: AssetLibrary, frame: int = 0,
                   aovs: tuple[str, ...] = ()) -> RenderList:
     """Frame ``frame`` of the scene; ``aovs`` (``writers.aov.AOV_NAMES``) adds their passes (``aov.py``)."""
     inst = evaluate(parsed, frame_time(parsed.scene, frame), frame)
+    gltf_objects.check_node_names(parsed, library, inst)      # named glTF nodes exist (file:line if not)
     rig = inst.camera.rig
     if rig is not None and rig.type == "follow" and rig.object not in inst.objects.names:
         from dataclasses import replace as _swap

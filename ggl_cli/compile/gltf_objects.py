@@ -123,6 +123,48 @@ def material_params(library: AssetLibrary, fkey: str, doc: Document, mat: Materi
         emissive_strength=float(mat.emissive_strength))
 
 
+def check_node_names(parsed, library: AssetLibrary, inst) -> None:
+    """Every glTF node the scene names (tracks ``objects.<object>.<node>.<key>``, ``frame:``,
+    follow rigs) exists in its object's file: a SceneError at the name's line otherwise.
+    Once per parsed scene, before anything looks a node up."""
+    if "gltf_nodes_checked" in parsed.memo:
+        return
+    table = inst.objects
+    if not any(is_model(o) for o in table.objects):
+        parsed.memo["gltf_nodes_checked"] = True
+        return
+    from ..io.yamlmarks import dotted_path
+    from .objects import placement
+    p = placement(parsed, library, table, inst.time)
+    from .models import node_index
+    from .nodes import split_node_ref
+    scene = parsed.scene
+    places: list[tuple[tuple, str]] = []
+    if scene.animation is not None:
+        from ..motion.tracks import resolve_target
+        for k, track in enumerate(scene.animation.tracks):
+            target = resolve_target(scene, track.target)
+            if not isinstance(target, str) and target.kind == "nodes":
+                places.append((("animation", "tracks", k, "target"), f"{target.name}.{target.node}"))
+    for where, cam in [(("camera",), scene.camera)] + [(("cameras", n), c) for n, c in scene.cameras.items()]:
+        if isinstance(cam.frame, list):
+            places.extend((where + ("frame", k), name) for k, name in enumerate(cam.frame))
+        if cam.rig is not None and cam.rig.type == "follow":
+            places.append((where + ("rig", "object"), cam.rig.object))
+    for loc, name in places:
+        ref = split_node_ref(table, name)
+        if ref is None:
+            continue
+        i, node = ref
+        doc = library.gltf(p.mesh_keys[int(table.kind_index[i])])
+        if node_index(doc, node) is None:
+            names = ", ".join(sorted({nd.name for nd in doc.nodes}))
+            line, col = parsed.marks.find(loc)
+            raise SceneError(Diagnostic(str(parsed.path), line, col, dotted_path(loc),
+                                        f"{Path(doc.path).name} has no node '{node}' (nodes: {names})"))
+    parsed.memo["gltf_nodes_checked"] = True
+
+
 def gltf_indices(table) -> list[int]:
     return [i for i, obj in enumerate(table.objects) if is_model(obj)]
 

@@ -61,12 +61,16 @@ def model_info(b_parsed, library: AssetLibrary, obj: m.SceneObject, key: str, lo
     if hit is not None and hit.doc is doc:
         return hit
 
+    if loc is None:                     # where the object is written, for the message
+        loc = next((here for o, here in m.iter_objects(b_parsed.scene.objects) if o is obj), None)
+
     def fail(field: str, message: str):
         line, col = (0, 0)
         path = field
         if loc is not None:
             line, col = b_parsed.marks.find(loc + (field,))
-            path = ".".join(str(x) for x in loc) + "." + field
+            from ..io.yamlmarks import dotted_path
+            path = dotted_path(loc + (field,))
         raise SceneError(Diagnostic(str(b_parsed.path), line, col, path, message))
 
     if obj.gltf_scene is not None and obj.gltf_scene >= len(doc.scenes):
