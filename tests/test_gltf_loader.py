@@ -539,7 +539,7 @@ def test_public_constants():
     assert isinstance(GLTF_PARSER_VERSION, int) and GLTF_PARSER_VERSION >= 1
     expected = {"KHR_texture_transform", "KHR_materials_emissive_strength", "KHR_materials_unlit",
                 "KHR_lights_punctual", "KHR_mesh_quantization", "EXT_mesh_gpu_instancing",
-                "KHR_draco_mesh_compression", "EXT_meshopt_compression"}
+                "KHR_draco_mesh_compression", "EXT_meshopt_compression", "EXT_texture_webp"}
     assert isinstance(SUPPORTED_EXTENSIONS, frozenset) and set(SUPPORTED_EXTENSIONS) == expected
 
 

@@ -479,3 +479,40 @@ def test_a_map_on_the_other_uv_set_reads_it(render_dict, tmp_path):
     left, right = (16, 14), (16, 34)
     assert shots[0][left].max() < 5 < shots[0][right].min()                 # set 0: the image's halves
     assert shots[1][left].min() > 20 and np.allclose(shots[1][left], shots[1][right], atol=2)   # set 1: white
+
+
+@pytest.mark.gpu
+def test_ext_texture_webp_images_are_decoded(render_dict, tmp_path):
+    """EXT_texture_webp (web-optimised GLBs): the WebP source wins over the fallback PNG."""
+    import io
+    def encoded(colour, fmt):
+        out = io.BytesIO()
+        Image.new("RGB", (8, 8), colour).save(out, fmt)
+        return out.getvalue()
+    webp, png_bytes = encoded((255, 0, 0), "WEBP"), encoded((0, 0, 255), "PNG")
+    pos = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], np.float32)
+    uv = np.array([[0, 1], [1, 1], [1, 0], [0, 0]], np.float32)
+    idx = np.array([0, 1, 2, 0, 2, 3], np.uint16)
+    parts = [pos.tobytes(), uv.tobytes(), idx.tobytes(), webp, png_bytes]
+    views, off = [], 0
+    for p in parts:
+        views.append({"buffer": 0, "byteOffset": off, "byteLength": len(p)})
+        off += len(p) + (-len(p)) % 4
+    binary = b"".join(p + b"\0" * ((-len(p)) % 4) for p in parts)
+    doc = {"asset": {"version": "2.0"}, "extensionsUsed": ["EXT_texture_webp"], "scenes": [{"nodes": [0]}],
+           "nodes": [{"mesh": 0}],
+           "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "TEXCOORD_0": 1}, "indices": 2, "material": 0}]}],
+           "materials": [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}},
+                          "extensions": {"KHR_materials_unlit": {}}}],
+           "extensionsRequired": [],
+           "textures": [{"source": 1, "extensions": {"EXT_texture_webp": {"source": 0}}}],
+           "images": [{"bufferView": 3, "mimeType": "image/webp"}, {"bufferView": 4, "mimeType": "image/png"}],
+           "accessors": [{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3",
+                          "min": [-1, -1, 0], "max": [1, 1, 0]},
+                         {"bufferView": 1, "componentType": 5126, "count": 4, "type": "VEC2"},
+                         {"bufferView": 2, "componentType": 5123, "count": 6, "type": "SCALAR"}],
+           "bufferViews": views, "buffers": [{"byteLength": len(binary)}]}
+    doc["extensionsUsed"].append("KHR_materials_unlit")
+    img = render_dict(_gltf_scene(write_glb(tmp_path / "webp.glb", doc, binary)))
+    r, g, b = img[24, 24]
+    assert r > 200 and g < 30 and b < 30, img[24, 24]

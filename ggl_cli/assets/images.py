@@ -33,6 +33,8 @@ from .registry_names import IMAGE_EXTENSIONS
 DEFAULT_MAX_SIZE = 16384
 SUPPORTED_IMAGE_EXTENSIONS: tuple[str, ...] = IMAGE_EXTENSIONS
 _FORMATS = ("PNG", "JPEG", "BMP", "TGA")        # Pillow format names we accept
+#: images held inside a model file (glTF ``image/webp`` with EXT_texture_webp) may also be WebP
+_EMBEDDED_FORMATS = (*_FORMATS, "WEBP")
 
 # Pillow refuses images over 2 * MAX_IMAGE_PIXELS; let our max_size check speak first
 if Image.MAX_IMAGE_PIXELS is not None and Image.MAX_IMAGE_PIXELS < DEFAULT_MAX_SIZE ** 2 // 2:
@@ -75,7 +77,7 @@ def load_image(path: str | Path, max_size: int = DEFAULT_MAX_SIZE, data: bytes |
             _pywarnings.simplefilter("ignore", Image.DecompressionBombWarning)
             # "Corrupt EXIF data" and the like: the texture still decodes, and loads stay quiet
             _pywarnings.filterwarnings("ignore", category=UserWarning, module=r"PIL\.")
-            with Image.open(source, formats=_FORMATS) as img:
+            with Image.open(source, formats=_FORMATS if data is None else _EMBEDDED_FORMATS) as img:
                 w, h = img.size
                 if w <= 0 or h <= 0:
                     raise AssetError.at(p, f"image has no pixels ({w}x{h})")

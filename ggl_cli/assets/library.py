@@ -250,8 +250,11 @@ class AssetLibrary:
         doc = self.gltf(fkey)
         img = doc.images[index]
         where = f"{doc.path}: images[{index}]"
-        if img.path is not None:
-            return load_image(img.path)
+        if img.path is not None:                   # a WebP file beside the model (EXT_texture_webp)
+            from .files import stat_asset_file
+            stat_asset_file(Path(img.path), missing="image file not found", unreadable="cannot read image",
+                            directory="is a directory, not an image")
+            return load_image(img.path, data=Path(img.path).read_bytes())
         return load_image(where, data=img.data or b"")
 
     def hdr_image(self, key: str):

@@ -73,7 +73,10 @@ def _texture(library: AssetLibrary, fkey: str, doc: Document, info: TextureInfo 
     if tex.image is None:
         return None
     img = doc.images[tex.image]
-    key = library.image_key(Path(img.path)) if img.path is not None else image_key(fkey, tex.image)
+    if img.path is not None and not (img.mime_type == "image/webp" or img.path.lower().endswith(".webp")):
+        key = library.image_key(Path(img.path))
+    else:                              # inside the file, or WebP (EXT_texture_webp): decoded as the file's part
+        key = image_key(fkey, tex.image)
     smp = tex.sampler
     low = _FILTERS.get(smp.min_filter) if smp.min_filter is not None else None
     high = _FILTERS.get(smp.mag_filter) if smp.mag_filter is not None else None

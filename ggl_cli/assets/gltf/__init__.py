@@ -23,7 +23,7 @@ from .reader import Budget, Src, as_list, is_data_uri, read_document, read_json_
 __all__ = ["GLTF_PARSER_VERSION", "SUPPORTED_EXTENSIONS", "Document", "gltf_dependencies", "load_gltf"]
 
 #: Bump when the loader's output changes: the disk cache keys entries with it.
-GLTF_PARSER_VERSION = 1
+GLTF_PARSER_VERSION = 2
 
 
 def load_gltf(path: str | Path, warnings: Warnings) -> Document:

@@ -82,7 +82,9 @@ from .reader import (
 SUPPORTED_EXTENSIONS = frozenset({
     "KHR_texture_transform", "KHR_materials_emissive_strength", "KHR_materials_unlit", "KHR_lights_punctual",
     "KHR_mesh_quantization", "EXT_mesh_gpu_instancing", "KHR_draco_mesh_compression", "EXT_meshopt_compression",
+    "EXT_texture_webp",
 })
+WEBP = "EXT_texture_webp"
 
 DRACO = compression.DRACO
 LIGHTS = "KHR_lights_punctual"
@@ -262,8 +264,13 @@ class Builder:
     def texture(self, k: int, t: Any, n_images: int, samplers: tuple[Sampler, ...]) -> Texture:
         src, path = self.src, f"textures[{k}]"
         t = as_obj(src, t, path)
-        self.exts(t, path)
+        ext = self.exts(t, path)
         image = index_field(src, t, "source", path, n_images, "images")
+        if WEBP in ext:                    # EXT_texture_webp: its WebP source wins (Pillow decodes it)
+            q = join(path, f"extensions.{WEBP}")
+            webp = index_field(src, as_obj(src, ext[WEBP], q), "source", q, n_images, "images")
+            if webp is not None:
+                image = webp
         smp = index_field(src, t, "sampler", path, len(samplers), "samplers")
         return Texture(image=image, sampler=Sampler() if smp is None else samplers[smp])
 
