@@ -6,6 +6,9 @@ in vec3 v_world;
 in vec3 v_normal;
 in vec2 v_uv;
 in vec3 v_color;
+#ifdef VERTEX_ALPHA
+in float v_alpha;
+#endif
 #ifdef UV_OTHER
 in vec2 v_uv2;
 #endif
@@ -102,6 +105,9 @@ void main() {
     float alpha = u_opacity;
 #ifdef HAS_TEXTURE
     alpha *= texture(u_texture, v_uv).a;
+#endif
+#ifdef VERTEX_ALPHA
+    alpha *= v_alpha;
 #endif
 #ifdef HAS_ALPHA_MAP
     alpha *= dot(texture(u_alpha_map, v_uv), u_alpha_weights);

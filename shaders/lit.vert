@@ -38,6 +38,9 @@ out vec2 v_uv;
 out vec2 v_uv2;            // the other uv set, for maps that read it (glTF texCoord), untransformed
 #endif
 out vec3 v_color;          // vertex colour, or the lit colour with PER_VERTEX
+#ifdef VERTEX_ALPHA
+out float v_alpha;         // glTF COLOR_0's alpha: multiplies the material's
+#endif
 
 #if defined(PER_VERTEX) && !defined(UNLIT)
 #include "include/lighting.glsl"
@@ -82,6 +85,9 @@ void main() {
 #endif
 #ifdef POINTS
     gl_PointSize = u_point_size;
+#endif
+#ifdef VERTEX_ALPHA
+    v_alpha = in_color_alpha;
 #endif
 #ifdef HAS_VERTEX_COLOR
     vec3 tint = in_color;

@@ -516,3 +516,35 @@ def test_ext_texture_webp_images_are_decoded(render_dict, tmp_path):
     img = render_dict(_gltf_scene(write_glb(tmp_path / "webp.glb", doc, binary)))
     r, g, b = img[24, 24]
     assert r > 200 and g < 30 and b < 30, img[24, 24]
+
+
+@pytest.mark.gpu
+def test_color_0_alpha_multiplies_a_blended_materials_alpha(render_dict, tmp_path):
+    pos = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], np.float32)
+    col = np.tile(np.array([1, 1, 1, 0.25], np.float32), (4, 1))
+    idx = np.array([0, 1, 2, 0, 2, 3], np.uint16)
+    parts = [pos.tobytes(), col.tobytes(), idx.tobytes()]
+    views, off = [], 0
+    for p in parts:
+        views.append({"buffer": 0, "byteOffset": off, "byteLength": len(p)})
+        off += len(p)
+    binary = b"".join(parts)
+
+    def doc(mode: str) -> dict:
+        return {"asset": {"version": "2.0"}, "extensionsUsed": ["KHR_materials_unlit"], "scenes": [{"nodes": [0]}],
+                "nodes": [{"mesh": 0}],
+                "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "COLOR_0": 1}, "indices": 2,
+                                            "material": 0}]}],
+                "materials": [{"alphaMode": mode, "extensions": {"KHR_materials_unlit": {}}}],
+                "accessors": [{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3",
+                               "min": [-1, -1, 0], "max": [1, 1, 0]},
+                              {"bufferView": 1, "componentType": 5126, "count": 4, "type": "VEC4"},
+                              {"bufferView": 2, "componentType": 5123, "count": 6, "type": "SCALAR"}],
+                "bufferViews": views, "buffers": [{"byteLength": len(binary)}]}
+    shots = {}
+    for mode in ("BLEND", "OPAQUE"):
+        scene = _gltf_scene(write_glb(tmp_path / f"{mode}.glb", doc(mode), binary))
+        scene["output"].update(background=[0, 0, 1], color_space="linear")
+        shots[mode] = render_dict(scene)[24, 24] / 255.0
+    assert np.allclose(shots["OPAQUE"], [1, 1, 1], atol=0.01)                 # OPAQUE ignores alpha
+    assert np.allclose(shots["BLEND"], [0.25, 0.25, 1.0], atol=0.01)          # 0.25 white over blue

@@ -148,7 +148,7 @@ def flat_shaded(mesh: MeshData) -> MeshData:
         "sphere_memo": None,
         "vertex_memo": None,
     }
-    for name in ("colors", "uvs1", "joints", "weights"):
+    for name in ("colors", "color_alpha", "uvs1", "joints", "weights"):
         arr = getattr(mesh, name, None)
         if arr is not None:
             changes[name] = np.ascontiguousarray(arr[corner])

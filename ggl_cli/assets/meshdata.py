@@ -42,7 +42,7 @@ class MeshGroup:
 
 
 #: MeshData's per-vertex arrays in vertex-buffer order (``vertex_array``); the first three always exist.
-VERTEX_STREAMS = ("positions", "normals", "uvs", "colors", "uvs1", "joints", "weights", "tangents")
+VERTEX_STREAMS = ("positions", "normals", "uvs", "colors", "color_alpha", "uvs1", "joints", "weights", "tangents")
 #: indices per element of each ``MeshData.mode``
 MODE_WIDTH = {"triangles": 3, "lines": 2, "points": 1}
 
@@ -84,6 +84,8 @@ class MeshData:
     #: glTF's extra vertex streams (None when absent): a second uv set (N, 2), and skinning:
     #: joint indices (N, 4 * k) as float32 (exact below 2**24) and their weights (N, 4 * k)
     uvs1: np.ndarray | None = None
+    #: (N, 1) vertex alpha (glTF COLOR_0's fourth component) where some vertex is not opaque
+    color_alpha: np.ndarray | None = None
     joints: np.ndarray | None = None
     weights: np.ndarray | None = None
 

@@ -19,7 +19,7 @@ from pathlib import Path
 
 GLTF_EXTENSIONS = (".gltf", ".glb")
 #: bump when ``gltf/primitives.py`` makes different MeshData of the same primitive (disk cache key)
-PRIMITIVE_VERSION = 2
+PRIMITIVE_VERSION = 3
 GLTF_MESH_PREFIX = "gltf:"
 GLTF_IMAGE_PREFIX = "gltfimg:"
 

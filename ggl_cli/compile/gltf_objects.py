@@ -285,6 +285,8 @@ def _kind(b: FrameBuilder, obj: m.SceneObject, info: ModelInfo, material: int | 
     prog = surface_program(shading, params.texture is not None, data.colors is not None, params,
                            shadows if obj.receive_shadows else (), environment=env)
     extra, vdefines, uniforms = mode_extras(data, obj.point_size)
+    if data.color_alpha is not None and params.blend != "opaque":
+        extra["VERTEX_ALPHA"] = "1"
     if joint_rows is not None:
         vdefines["SKINNED"] = str(data.joints.shape[1]) if data.joints is not None else "4"
         vdefines["JOINT_COUNT"] = str(joint_count_define(len(joint_rows)))

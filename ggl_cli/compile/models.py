@@ -30,6 +30,8 @@ def mesh_layout(data: MeshData, tangents: bool = False) -> VertexLayout:
     attrs = list(MESH_ATTRIBUTES)
     if data.colors is not None:
         attrs.append(COLOR_ATTRIBUTE)
+    if data.color_alpha is not None:
+        attrs.append(("in_color_alpha", 1))
     if data.uvs1 is not None:
         attrs.append(("in_uv1", 2))
     for name, arr in (("in_joints", data.joints), ("in_weights", data.weights)):

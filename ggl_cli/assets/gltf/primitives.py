@@ -8,7 +8,8 @@
   shaders draw unlit (``UNLIT_IF_NO_NORMAL``).
 - UVs are stored in the renderer's convention (v up, an image's first row at v = 1), that
   is ``v = 1 - v_gltf``; ``uv_matrix`` turns a glTF texture transform into that convention.
-- COLOR_0's RGB becomes the vertex colour (it multiplies the base colour); its alpha is dropped.
+- COLOR_0's RGB becomes the vertex colour and its alpha (kept only where some vertex is not
+  opaque) the vertex alpha: both multiply the base colour's.
 - Morph targets are applied by :func:`morphed` (on the CPU: the weights of a frame).
 """
 
@@ -133,6 +134,8 @@ def primitive_mesh(prim: Primitive, source: str, material: str | None,
         uvs=uv0 if uv0 is not None else np.zeros((count, 2), np.float32),
         indices=np.ascontiguousarray(els, np.uint32),
         colors=None if colors is None else np.ascontiguousarray(colors[:, :3], np.float32),
+        color_alpha=None if colors is None or bool(np.all(colors[:, 3] >= 1.0))
+        else np.ascontiguousarray(colors[:, 3:4], np.float32),
         uvs1=uv(arrays["uv1"]),
         joints=None if joints is None else joints.astype(np.float32),
         weights=None if weights is None else np.asarray(weights, np.float32),
