@@ -67,8 +67,8 @@ def framed_camera(camera: m.Camera, centre, radius: float, aspect: float) -> m.C
     else:
         direction = np.asarray(DEFAULT_DIRECTION)
     r = radius * camera.frame_margin
-    if r <= 0:
-        r = 1e-6
+    if r <= 0:                     # a point (an empty model, one vertex): a small sphere about it that
+        r = 1e-3 * max(1.0, float(np.linalg.norm(centre)))     # float32 matrices still resolve
     update: dict = {}
     if camera.type == "perspective":
         half_v = math.radians(camera.fov) / 2
