@@ -548,3 +548,19 @@ def test_color_0_alpha_multiplies_a_blended_materials_alpha(render_dict, tmp_pat
         shots[mode] = render_dict(scene)[24, 24] / 255.0
     assert np.allclose(shots["OPAQUE"], [1, 1, 1], atol=0.01)                 # OPAQUE ignores alpha
     assert np.allclose(shots["BLEND"], [0.25, 0.25, 1.0], atol=0.01)          # 0.25 white over blue
+
+
+def test_a_corrupt_image_inside_a_glb_is_exit_2_naming_it(tmp_path):
+    glb = shared_assets() / "gltf-khronos-samples" / "BoxTextured" / "glTF-Binary" / "BoxTextured.glb"
+    data = bytearray(glb.read_bytes())
+    js_len = struct.unpack_from("<I", data, 12)[0]
+    doc = json.loads(data[20:20 + js_len])
+    view = doc["bufferViews"][doc["images"][0]["bufferView"]]
+    start = 20 + js_len + 8 + view.get("byteOffset", 0)
+    data[start + 100:start + view["byteLength"]] = bytes(view["byteLength"] - 100)   # the PNG cut short
+    bad = tmp_path / "bad.glb"
+    bad.write_bytes(bytes(data))
+    for cmd in (("check", bad), ("render", bad, "-o", tmp_path / "bad.png")):
+        r = ggl(*cmd)
+        assert r.exit_code == 2 and "bad.glb: images[0]: corrupt or truncated PNG image" in r.output, r.output
+    assert not (tmp_path / "bad.png").exists()

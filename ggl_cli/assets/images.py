@@ -97,7 +97,7 @@ def load_image(path: str | Path, max_size: int = DEFAULT_MAX_SIZE, data: bytes |
     except Image.DecompressionBombError as e:
         raise AssetError.at(p, f"image is too large to decode safely ({e})") from None
     except UnidentifiedImageError:
-        kind = _sniff(p) if data is None else None
+        kind = _sniff(p, data)
         if kind:
             raise AssetError.at(p, f"corrupt or truncated {kind} image") from None
         raise AssetError.at(p, "unknown image format; supported: " + _supported()) from None
@@ -146,13 +146,17 @@ def apply_orientation(pixels: np.ndarray, orientation: int) -> np.ndarray:
 _MAGIC = ((b"\x89PNG\r\n\x1a\n", "PNG"), (b"\xff\xd8\xff", "JPEG"), (b"BM", "BMP"))
 
 
-def _sniff(p: Path) -> str | None:
-    """The format a file's first bytes claim, for a better message when Pillow gives up."""
-    try:
-        with open(p, "rb") as f:
-            head = f.read(8)
-    except OSError:
-        return None
+def _sniff(p: Path, data: bytes | None = None) -> str | None:
+    """The format a file's (or ``data``'s) first bytes claim, for a better message when Pillow
+    gives up."""
+    if data is not None:
+        head = data[:8]
+    else:
+        try:
+            with open(p, "rb") as f:
+                head = f.read(8)
+        except OSError:
+            return None
     for magic, name in _MAGIC:
         if head.startswith(magic):
             return name
