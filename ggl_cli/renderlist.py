@@ -214,8 +214,11 @@ class MaterialParams:
     # rotation (a column-major 3x3, replacing uv_scale and uv_offset)
     uv_set: int = 0
     uv_matrix: tuple[float, ...] | None = None
-    #: pbr maps (their field names) that read the other uv set, untransformed
+    #: pbr maps (their field names) that read the other uv set
     other_uv_maps: tuple[str, ...] = ()
+    #: pbr maps with their own KHR_texture_transform (field name, column-major 3x3 in the
+    #: renderer's uv convention), applied to their set's untransformed uvs
+    map_transforms: tuple[tuple[str, tuple[float, ...]], ...] = ()
 
     @property
     def transparent(self) -> bool:

@@ -12,26 +12,62 @@ in float v_alpha;
 #ifdef UV_OTHER
 in vec2 v_uv2;
 #endif
-// which uv set each pbr map reads (glTF texCoord; compile/materials.py OTHER_UV_DEFINES)
+#ifdef UV_RAW
+in vec2 v_uv_raw;
+#endif
+// which uv set each pbr map reads (glTF texCoord; compile/materials.py OTHER_UV_DEFINES), and a
+// map's own texture transform (MAP_TRANSFORMS) applied to that set's untransformed uvs
 #ifdef UV2_MR
-#define UV_MR v_uv2
+#define UV_MR_SET v_uv2
+#elif defined(XFORM_MR)
+#define UV_MR_SET v_uv_raw
 #else
-#define UV_MR v_uv
+#define UV_MR_SET v_uv
+#endif
+#ifdef XFORM_MR
+uniform mat3 u_xform_mr;
+#define UV_MR ((u_xform_mr * vec3(UV_MR_SET, 1.0)).xy)
+#else
+#define UV_MR UV_MR_SET
 #endif
 #ifdef UV2_NORMAL
-#define UV_NORMAL v_uv2
+#define UV_NORMAL_SET v_uv2
+#elif defined(XFORM_NORMAL)
+#define UV_NORMAL_SET v_uv_raw
 #else
-#define UV_NORMAL v_uv
+#define UV_NORMAL_SET v_uv
+#endif
+#ifdef XFORM_NORMAL
+uniform mat3 u_xform_normal;
+#define UV_NORMAL ((u_xform_normal * vec3(UV_NORMAL_SET, 1.0)).xy)
+#else
+#define UV_NORMAL UV_NORMAL_SET
 #endif
 #ifdef UV2_OCCLUSION
-#define UV_OCCLUSION v_uv2
+#define UV_OCCLUSION_SET v_uv2
+#elif defined(XFORM_OCCLUSION)
+#define UV_OCCLUSION_SET v_uv_raw
 #else
-#define UV_OCCLUSION v_uv
+#define UV_OCCLUSION_SET v_uv
+#endif
+#ifdef XFORM_OCCLUSION
+uniform mat3 u_xform_occlusion;
+#define UV_OCCLUSION ((u_xform_occlusion * vec3(UV_OCCLUSION_SET, 1.0)).xy)
+#else
+#define UV_OCCLUSION UV_OCCLUSION_SET
 #endif
 #ifdef UV2_EMISSIVE
-#define UV_EMISSIVE v_uv2
+#define UV_EMISSIVE_SET v_uv2
+#elif defined(XFORM_EMISSIVE)
+#define UV_EMISSIVE_SET v_uv_raw
 #else
-#define UV_EMISSIVE v_uv
+#define UV_EMISSIVE_SET v_uv
+#endif
+#ifdef XFORM_EMISSIVE
+uniform mat3 u_xform_emissive;
+#define UV_EMISSIVE ((u_xform_emissive * vec3(UV_EMISSIVE_SET, 1.0)).xy)
+#else
+#define UV_EMISSIVE UV_EMISSIVE_SET
 #endif
 
 uniform vec3 u_mat_ambient;

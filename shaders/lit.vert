@@ -37,6 +37,9 @@ out vec2 v_uv;
 #ifdef UV_OTHER
 out vec2 v_uv2;            // the other uv set, for maps that read it (glTF texCoord), untransformed
 #endif
+#ifdef UV_RAW
+out vec2 v_uv_raw;         // the material's uv set untransformed, for maps with their own transform
+#endif
 out vec3 v_color;          // vertex colour, or the lit colour with PER_VERTEX
 #ifdef VERTEX_ALPHA
 out float v_alpha;         // glTF COLOR_0's alpha: multiplies the material's
@@ -77,6 +80,9 @@ void main() {
 #else
     v_uv2 = in_uv1;
 #endif
+#endif
+#ifdef UV_RAW
+    v_uv_raw = uv_in;
 #endif
 #ifdef UV_TRANSFORM
     v_uv = (u_uv_matrix * vec3(uv_in, 1.0)).xy;

@@ -564,3 +564,55 @@ def test_a_corrupt_image_inside_a_glb_is_exit_2_naming_it(tmp_path):
         r = ggl(*cmd)
         assert r.exit_code == 2 and "bad.glb: images[0]: corrupt or truncated PNG image" in r.output, r.output
     assert not (tmp_path / "bad.png").exists()
+
+
+@pytest.mark.gpu
+def test_a_maps_own_texture_transform(render_dict, tmp_path):
+    """KHR_texture_transform on the emissive map only (the occlusion map, first, has none): the
+    emissive pattern is shifted by half the image, the rest is not."""
+    import io
+
+    def png_of(pixels):
+        out = io.BytesIO()
+        Image.fromarray(pixels).save(out, "PNG")
+        return out.getvalue()
+    halves = np.zeros((8, 8, 3), np.uint8)
+    halves[:, 4:] = 255                                   # left black, right white
+    white = np.full((8, 8, 3), 255, np.uint8)
+    pos = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], np.float32)
+    nrm = np.tile(np.array([0, 0, 1], np.float32), (4, 1))
+    uv = np.array([[0, 1], [1, 1], [1, 0], [0, 0]], np.float32)
+    idx = np.array([0, 1, 2, 0, 2, 3], np.uint16)
+    parts = [pos.tobytes(), nrm.tobytes(), uv.tobytes(), idx.tobytes(), png_of(white), png_of(halves)]
+    views, off = [], 0
+    for p in parts:
+        views.append({"buffer": 0, "byteOffset": off, "byteLength": len(p)})
+        off += len(p) + (-len(p)) % 4
+    binary = b"".join(p + b"\0" * ((-len(p)) % 4) for p in parts)
+
+    def doc(offset):
+        emissive = {"index": 1}
+        if offset is not None:
+            emissive["extensions"] = {"KHR_texture_transform": {"offset": offset}}
+        return {"asset": {"version": "2.0"}, "extensionsUsed": ["KHR_texture_transform"],
+                "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+                "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2},
+                                            "indices": 3, "material": 0}]}],
+                "materials": [{"pbrMetallicRoughness": {"baseColorFactor": [0, 0, 0, 1]},
+                               "occlusionTexture": {"index": 0}, "emissiveTexture": emissive,
+                               "emissiveFactor": [1, 1, 1]}],
+                "samplers": [{"magFilter": 9728, "minFilter": 9728}],
+                "textures": [{"source": 0, "sampler": 0}, {"source": 1, "sampler": 0}],
+                "images": [{"bufferView": 4, "mimeType": "image/png"}, {"bufferView": 5, "mimeType": "image/png"}],
+                "accessors": [{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3",
+                               "min": [-1, -1, 0], "max": [1, 1, 0]},
+                              {"bufferView": 1, "componentType": 5126, "count": 4, "type": "VEC3"},
+                              {"bufferView": 2, "componentType": 5126, "count": 4, "type": "VEC2"},
+                              {"bufferView": 3, "componentType": 5123, "count": 6, "type": "SCALAR"}],
+                "bufferViews": views, "buffers": [{"byteLength": len(binary)}]}
+    shots = {}
+    for name, offset in (("plain", None), ("shifted", [0.5, 0.0])):
+        shots[name] = render_dict(_gltf_scene(write_glb(tmp_path / f"{name}.glb", doc(offset), binary)))
+    left, right = (24, 14), (24, 34)
+    assert shots["plain"][left].max() < 10 and shots["plain"][right].min() > 200
+    assert shots["shifted"][left].min() > 200 and shots["shifted"][right].max() < 10

@@ -107,12 +107,22 @@ def material_params(library: AssetLibrary, fkey: str, doc: Document, mat: Materi
                                           ("occlusion_texture", mat.occlusion_texture),
                                           ("emissive_texture", mat.emissive_texture))
                   if info is not None and info.texcoord != uv_set)
+    own = []                       # maps whose transform is not the material's (the first map's)
+    main = first.transform if first is not None else None
+    for name, info in (("metallic_roughness_texture", mat.metallic_roughness_texture),
+                       ("normal_texture", mat.normal_texture), ("occlusion_texture", mat.occlusion_texture),
+                       ("emissive_texture", mat.emissive_texture)):
+        if info is None:
+            continue
+        if (info.texcoord == uv_set and info.transform != main) or (info.texcoord != uv_set and info.transform):
+            own.append((name, tuple(float(x) for x in uv_matrix(info.transform).T.reshape(-1))))
     blend = {"OPAQUE": "opaque", "MASK": "cutoff", "BLEND": "transparent"}[mat.alpha_mode]
     return MaterialParams(
         ambient=base, diffuse=base, specular=(0.0, 0.0, 0.0), shininess=32.0,
         emissive=(float(mat.emissive[0]), float(mat.emissive[1]), float(mat.emissive[2])),
         texture=_texture(library, fkey, doc, mat.base_color_texture, True),
         uv_scale=scale, uv_offset=offset, uv_matrix=matrix, uv_set=uv_set, other_uv_maps=other,
+        map_transforms=tuple(own),
         opacity=float(mat.base_color[3]),
         alpha_cutoff=float(mat.alpha_cutoff) if blend == "cutoff" else None,
         blend=blend,  # type: ignore[arg-type]
@@ -281,7 +291,9 @@ def _kind(b: FrameBuilder, obj: m.SceneObject, info: ModelInfo, material: int | 
     shading = draw_shading(shading, data)
     if (params.uv_set == 1 or params.other_uv_maps) and data.uvs1 is None:    # no second set: all read set 0
         from dataclasses import replace
-        params = replace(params, uv_set=0, other_uv_maps=())
+        params = replace(params, uv_set=0, other_uv_maps=(),
+                         map_transforms=tuple((n, mt) for n, mt in params.map_transforms
+                                              if n not in params.other_uv_maps))
     prog = surface_program(shading, params.texture is not None, data.colors is not None, params,
                            shadows if obj.receive_shadows else (), environment=env)
     extra, vdefines, uniforms = mode_extras(data, obj.point_size)

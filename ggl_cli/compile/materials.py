@@ -53,6 +53,11 @@ ROUGHNESS_SLOT, METALLIC_SLOT = 13, 14          # MTL map_Pr, map_Pm
 #: the define that makes a pbr map read the other uv set (``MaterialParams.other_uv_maps``)
 OTHER_UV_DEFINES = {"metallic_roughness_texture": "UV2_MR", "normal_texture": "UV2_NORMAL",
                     "occlusion_texture": "UV2_OCCLUSION", "emissive_texture": "UV2_EMISSIVE"}
+#: a pbr map's own texture transform (``MaterialParams.map_transforms``): its define and uniform
+MAP_TRANSFORMS = {"metallic_roughness_texture": ("XFORM_MR", "u_xform_mr"),
+                  "normal_texture": ("XFORM_NORMAL", "u_xform_normal"),
+                  "occlusion_texture": ("XFORM_OCCLUSION", "u_xform_occlusion"),
+                  "emissive_texture": ("XFORM_EMISSIVE", "u_xform_emissive")}
 #: ``u_alpha_weights`` by ``MaterialParams.alpha_channel``: alpha = dot(texel, weights).
 ALPHA_WEIGHTS = {"a": (0.0, 0.0, 0.0, 1.0), "luma": (0.2126, 0.7152, 0.0722, 0.0)}
 AlphaChannel = Literal["a", "luma"]
@@ -127,6 +132,11 @@ def surface_program(shading: str, textured: bool, vertex_colors: bool,
         defines["UV_OTHER"] = "1"
         for field_name in material.other_uv_maps:
             defines[OTHER_UV_DEFINES[field_name]] = "1"
+    if material is not None and material.map_transforms:
+        for field_name, _ in material.map_transforms:
+            defines[MAP_TRANSFORMS[field_name][0]] = "1"
+            if field_name not in material.other_uv_maps:
+                defines["UV_RAW"] = "1"
     if material is not None and material.blend != "opaque":
         defines["TRANSPARENT" if material.transparent else "ALPHA_CUTOFF"] = "1"
         if material.alpha_texture is not None:
@@ -170,6 +180,10 @@ def surface_uniforms(mat: MaterialParams, program: ProgramKey,
             base += (("u_normal_scale", float(mat.normal_scale)),)
         if "HAS_OCCLUSION_MAP" in defines:
             base += (("u_occlusion_strength", float(mat.occlusion_strength)),)
+        for field_name, matrix in mat.map_transforms:
+            define, uniform = MAP_TRANSFORMS[field_name]
+            if define in defines:
+                base += ((uniform, np.asarray(matrix, np.float32).tobytes()),)
         return base + _environment_uniforms(env, defines)
     return base + (("u_mat_specular", mat.specular), ("u_mat_shininess", mat.shininess),
                    ("u_mat_emissive", mat.emissive)) + _environment_uniforms(env, defines)
