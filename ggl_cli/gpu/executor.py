@@ -98,6 +98,7 @@ class Executor:
         self._environments: OrderedDict[tuple, object] = OrderedDict()   # prefiltered CPU copies, LRU
         self._lut: np.ndarray | None = None
         self._prefilter_programs: set = set()          # programs a prefilter acquired (released after it)
+        self._ready_levels: dict = {}                  # texture levels made side by side for this frame
         self.environment_stats = {"prefiltered": 0, "disk_hits": 0, "memory_hits": 0, "seconds": 0.0,
                                   "lut_seconds": 0.0}
 
@@ -233,6 +234,7 @@ class Executor:
         stats = FrameStats(culled=len(rl.culled), passes=len(rl.passes))
         try:
             self._prepare_environments(rl)
+            self._prepare_textures(rl)
             targets = self._acquire_targets(rl)
             for p in rl.passes:
                 self._run_pass(p, targets, held, stats)
@@ -361,10 +363,27 @@ class Executor:
     #: faster than an entry is read)
     TEXTURE_CACHE_MIN_PIXELS = 512 * 512
 
+    def _prepare_textures(self, rl: RenderList) -> None:
+        """The levels of the frame's image textures that are neither on the GPU nor on disk,
+        made side by side on the CPU's cores (decoding and mip chains release the GIL; the
+        result is the same bytes as one by one), before the passes upload them."""
+        from ..renderlist import plain_texture_refs
+        cache = self.resources.textures.cache
+        todo = [ref for ref in plain_texture_refs(rl)
+                if ref not in cache and not texture_cached_on_disk(self.library, ref)]
+        if len(todo) < 2 or (os.cpu_count() or 1) < 2:
+            return
+        from concurrent.futures import ThreadPoolExecutor
+        with ThreadPoolExecutor(max_workers=min(len(todo), os.cpu_count() or 1)) as pool:
+            made = list(pool.map(self._texture_levels, todo))
+        self._ready_levels = dict(zip(todo, made))
+
     def _texture_levels(self, ref: TextureRef) -> tuple[np.ndarray, list[np.ndarray]]:
         """An image texture's level 0 (rows bottom-up, as GL takes them) and its mipmap chain
         (``gpu/mipmaps.py``; empty without mipmaps): from the disk cache, or decoded and
         filtered (then stored when the image is big), so a second process decodes nothing."""
+        if ref in self._ready_levels:               # made by _prepare_textures for this frame
+            return self._ready_levels.pop(ref)
         from .mipmaps import mip_chain
         disk = self._env_disk()
         key = texture_cache_key(ref)
