@@ -61,7 +61,7 @@ def _nbytes(data) -> int:
         return document_bytes(data)
     roots: dict[int, int] = {}
     arrays = [getattr(data, name, None) for name in ("positions", "normals", "uvs", "colors", "indices", "pixels",
-                                                "tangents")]
+                                                "tangents", "uvs1", "color_alpha", "joints", "weights")]
     memo = getattr(data, "vertex_memo", None)          # a mesh's interleaved vertex array, once built
     if isinstance(memo, tuple) and len(memo) == 2:
         arrays.append(memo[1])

@@ -41,6 +41,9 @@ def run_render(scenes: list[Path], output: str | Path | None, out_dir: Path | No
     if (size is not None or print_scene) and len(models) != len(scenes):
         raise OptionError("--size and --print-scene apply to model files (.glb .gltf .obj .ply .stl); "
                           "a scene file sets output.width and output.height itself")
+    if models and (scheduler is not None or shared):
+        raise OptionError("--scheduler renders scene files: save the model's scene first "
+                          "(ggl render MODEL --print-scene > scene.yaml) and render that")
     if models:
         animate = output is not None and not is_still_output(str(output))
         set_model_options(size, animate)
