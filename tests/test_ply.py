@@ -19,7 +19,8 @@ import pytest
 from conftest import SHARED_ASSETS
 
 from ggl_cli.assets.diskcache import CacheStats, MeshDiskCache
-from ggl_cli.assets.ply import load_ply, parse_ply, read_mesh_bytes
+from ggl_cli.assets.files import read_mesh_bytes
+from ggl_cli.assets.ply import load_ply, parse_ply
 from ggl_cli.assets.registry import load_mesh_file, supported_mesh_extensions
 from ggl_cli.errors import AssetError, Warnings
 

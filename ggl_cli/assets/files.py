@@ -88,3 +88,23 @@ def is_regular_file(p: str | os.PathLike[str]) -> bool:
         return _stat.S_ISREG(os.stat(p).st_mode)
     except (OSError, ValueError):
         return False
+
+
+#: mesh files larger than this are refused, not parsed
+MAX_MESH_BYTES = 4 * 1024 ** 3
+
+
+def read_mesh_bytes(path: str | Path, what: str, limit: int = MAX_MESH_BYTES) -> bytes:
+    """The raw bytes of a mesh file (``what``: "PLY", "STL"), or an AssetError saying why
+    they can't be read: missing, unreadable, a folder, not a regular file, over ``limit``."""
+    p = Path(path)
+    article = "an" if what[:1] in "AEFHILMNORSX" else "a"     # an STL, a PLY
+    st = stat_asset_file(p, missing="file not found", unreadable="cannot read file",
+                         directory=f"is a directory, not {article} {what} file")
+    if st.st_size > limit:
+        raise AssetError.at(p, f"file is {st.st_size} bytes; {what} files over "
+                               f"{limit / 1024 ** 3:g} GiB are not loaded")
+    try:
+        return p.read_bytes()
+    except OSError as e:
+        raise AssetError.at(p, f"cannot read file: {e.strerror or e}") from None

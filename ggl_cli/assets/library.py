@@ -361,7 +361,5 @@ class AssetLibrary:
 
 def _read_model_bytes(path: Path) -> bytes:
     """A glTF file's bytes (for its disk-cache key); the reader's own checks already passed."""
-    from .files import stat_asset_file
-    stat_asset_file(path, missing="model file not found", unreadable="cannot read model file",
-                    directory="is a directory, not a model file")
-    return path.read_bytes()
+    from .files import read_mesh_bytes
+    return read_mesh_bytes(path, "glTF")

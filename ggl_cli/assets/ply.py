@@ -43,7 +43,7 @@ import numpy as np
 
 from ..errors import AssetError, Warnings
 from .facets import smooth_normals
-from .files import stat_asset_file
+from .files import read_mesh_bytes
 from .meshdata import MeshData, MeshGroup
 
 #: Bump when the parser's output changes: the disk cache keys entries with it.
@@ -70,24 +70,8 @@ _WS_TABLE = bytes.maketrans(b"\t\x0b\x0c", b"   ")
 
 # ----------------------------------------------------------------------------- reading
 
-def read_mesh_bytes(path: str | Path, what: str, limit: int = MAX_PLY_BYTES) -> bytes:
-    """The raw bytes of a mesh file (``what``: "PLY", "STL"), or an AssetError saying why
-    they can't be read: missing, unreadable, a folder, not a regular file, over ``limit``."""
-    p = Path(path)
-    article = "an" if what[:1] in "AEFHILMNORSX" else "a"     # an STL, a PLY
-    st = stat_asset_file(p, missing="file not found", unreadable="cannot read file",
-                         directory=f"is a directory, not {article} {what} file")
-    if st.st_size > limit:
-        raise AssetError.at(p, f"file is {st.st_size} bytes; {what} files over "
-                               f"{limit / 1024 ** 3:g} GiB are not loaded")
-    try:
-        return p.read_bytes()
-    except OSError as e:
-        raise AssetError.at(p, f"cannot read file: {e.strerror or e}") from None
-
-
 def read_ply_bytes(path: str | Path) -> bytes:
-    return read_mesh_bytes(path, "PLY")
+    return read_mesh_bytes(path, "PLY", MAX_PLY_BYTES)
 
 
 def finish_mesh(path: Path, mesh: MeshData, links: list, warnings: Warnings) -> MeshData:

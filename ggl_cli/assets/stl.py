@@ -26,8 +26,9 @@ import numpy as np
 
 from ..errors import AssetError, Warnings
 from .facets import smooth_normals, weld
+from .files import read_mesh_bytes
 from .meshdata import MeshData, MeshGroup
-from .ply import NUMBER_RE, line_table, parse_numbers, read_mesh_bytes
+from .ply import NUMBER_RE, line_table, parse_numbers
 
 #: Bump when the parser's output changes: the disk cache keys entries with it.
 PARSER_VERSION = 1

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from ...errors import AssetError
-from ..files import stat_asset_file
+from ..files import read_mesh_bytes
 
 MAX_OBJ_BYTES = 4 * 1024 ** 3          # larger files are refused, not parsed
 
@@ -34,16 +34,7 @@ _WS_TABLE = bytes.maketrans(b"\t\x0b\x0c", b"   ")
 
 def read_obj_bytes(path: str | Path) -> bytes:
     """The raw bytes of an OBJ file, or an AssetError saying why they can't be read."""
-    p = Path(path)
-    st = stat_asset_file(p, missing="file not found", unreadable="cannot read file",
-                         directory="is a directory, not an OBJ file")
-    if st.st_size > MAX_OBJ_BYTES:
-        raise AssetError.at(p, f"file is {st.st_size} bytes; OBJ files over "
-                               f"{MAX_OBJ_BYTES // 1024 ** 3} GiB are not loaded")
-    try:
-        return p.read_bytes()
-    except OSError as e:
-        raise AssetError.at(p, f"cannot read file: {e.strerror or e}") from None
+    return read_mesh_bytes(path, "OBJ", MAX_OBJ_BYTES)
 
 
 # ----------------------------------------------------------------------------- text prep
