@@ -25,10 +25,8 @@ import json
 import os
 import shutil
 import struct
-import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
@@ -36,7 +34,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from bench_peers import keep_images, venv_python, warm_and_cold  # noqa: E402
+from bench_peers import keep_images, timed_process, venv_python, warm_and_cold  # noqa: E402
 
 W, H = 1280, 720
 F3D_SCRIPT = """
@@ -145,12 +143,7 @@ def main() -> None:
         def run(name: str, cold: bool) -> float:
             if cold and name == "ggl":
                 shutil.rmtree(cache, ignore_errors=True)
-            t = time.perf_counter()
-            proc = subprocess.run(cmds[name], capture_output=True, text=True, env=envs[name], cwd=tmp)
-            dt = time.perf_counter() - t
-            if proc.returncode != 0 or not (tmp / f"{name}.png").exists():
-                raise SystemExit(f"{name} failed ({proc.returncode}):\n{proc.stderr[-2000:]}")
-            return dt
+            return timed_process(name, cmds[name], envs[name], tmp)
 
         results = warm_and_cold(list(cmds), run, repeat)
         keep_images(cmds, tmp)

@@ -23,10 +23,8 @@ from __future__ import annotations
 
 import os
 import shutil
-import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -34,7 +32,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "assets"))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from bench_peers import EYE, FOV, TARGET, H, W, keep_images, venv_python, warm_and_cold, write_obj  # noqa: E402
+from bench_peers import EYE, FOV, TARGET, H, W, keep_images, timed_process, venv_python, warm_and_cold, write_obj  # noqa: E402
 from make_assets import studio_hdr  # type: ignore[import-not-found]  # noqa: E402
 
 from ggl_cli.assets.hdr import write_hdr  # noqa: E402
@@ -93,12 +91,7 @@ def main() -> None:
             if cold:
                 shutil.rmtree(caches[name], ignore_errors=True)
             caches[name].mkdir(exist_ok=True)
-            t = time.perf_counter()
-            proc = subprocess.run(cmds[name], capture_output=True, text=True, env=envs[name], cwd=tmp)
-            dt = time.perf_counter() - t
-            if proc.returncode != 0 or not (tmp / f"{name}.png").exists():
-                raise SystemExit(f"{name} failed ({proc.returncode}):\n{proc.stderr[-2000:]}")
-            return dt
+            return timed_process(name, cmds[name], envs[name], tmp)
 
         results = warm_and_cold(list(cmds), run, repeat)
         keep_images(cmds, tmp)

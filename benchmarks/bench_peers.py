@@ -94,6 +94,16 @@ def venv_python(name: str) -> Path:
     return py
 
 
+def timed_process(name: str, cmd: list[str], env: dict, cwd: Path) -> float:
+    """Seconds ``cmd`` takes to write ``cwd/<name>.png`` (the benchmark stops if it does not)."""
+    t = time.perf_counter()
+    proc = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=cwd)
+    dt = time.perf_counter() - t
+    if proc.returncode != 0 or not (cwd / f"{name}.png").exists():
+        raise SystemExit(f"{name} failed ({proc.returncode}):\n{proc.stderr[-2000:]}")
+    return dt
+
+
 def warm_and_cold(names, run, repeat: int) -> dict[str, dict[str, float]]:
     """Medians of ``repeat`` alternated ``run(name, cold)`` timings per name, warm (caches
     filled by a first run of each) then cold: ``{"warm": {name: s}, "cold": {name: s}}``."""
