@@ -1,5 +1,5 @@
 # yaml-language-server: $schema=../schemas/scene.schema.json
-# A point cloud as a scanner makes it: assets/models/scan.ply (200,000 points with normals and
+# A point cloud as a scanner makes it: assets/models/scan.ply (160,000 points with normals and
 # colours, no faces) drawn as round points of point_size pixels, lit because it has normals.
 ggl: 1
 output: {width: 640, height: 400}
