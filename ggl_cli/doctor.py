@@ -60,7 +60,7 @@ def _libraries() -> dict[str, bool]:
 def _versions() -> dict[str, str]:
     from importlib import metadata
 
-    from . import __version__
+    from ._version import __version__
     out = {"python": sys.version.split()[0], "ggl": __version__}
     for dist in ("moderngl", "glcontext", "numpy", "Pillow", "flip-evaluator"):
         try:

@@ -21,12 +21,14 @@ class Diagnostic:
     message: str = ""
 
     def format(self) -> str:
+        """``file:line:col: path: message``; a scene given as data (a dict or a Scene built in
+        code: no file) reads ``path: message``."""
         where = self.file
         if self.line:
             where += f":{self.line}"
             if self.col:
                 where += f":{self.col}"
-        head = f"{where}: "
+        head = f"{where}: " if where else ""
         if self.path:
             head += f"{self.path}: "
         return head + self.message

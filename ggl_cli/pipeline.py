@@ -27,8 +27,22 @@ if TYPE_CHECKING:
     from .gpu.executor import Executor
 
 
+class PixelSize:
+    """``width`` and ``height`` of a result holding ``pixels`` (H, W, 3)."""
+
+    pixels: np.ndarray
+
+    @property
+    def width(self) -> int:
+        return int(self.pixels.shape[1])
+
+    @property
+    def height(self) -> int:
+        return int(self.pixels.shape[0])
+
+
 @dataclass(eq=False)
-class RenderResult:
+class RenderResult(PixelSize):
     pixels: np.ndarray               # uint8 (height, width, 3), row 0 at the top
     renderlist: RenderList
     stats: object                    # gpu.executor.FrameStats
@@ -39,14 +53,6 @@ class RenderResult:
     aovs: dict[str, np.ndarray] = field(default_factory=dict)   # --aov arrays (writers/aov.py), by name
     shot: int | None = None          # a scene with shots: the frame's shot (0-based; composition/shots.py)
     released: dict[str, int] | None = None   # what was freed before it, when it starts another shot
-
-    @property
-    def width(self) -> int:
-        return int(self.pixels.shape[1])
-
-    @property
-    def height(self) -> int:
-        return int(self.pixels.shape[0])
 
 
 def asset_files(parsed: ParsedScene, library: AssetLibrary, rl: RenderList | None = None) -> list[Path]:
@@ -68,6 +74,12 @@ def compile_scene(parsed: ParsedScene, library: AssetLibrary, frame: int = 0,
 def check_scene(path: str | Path, strict: bool = False, use_cache: bool = True) -> tuple[ParsedScene, list[Diagnostic]]:
     """Validate the scene and load every asset it references on the CPU; no GPU needed."""
     parsed = load_scene(path)
+    return parsed, check_parsed(parsed, strict=strict, use_cache=use_cache)
+
+
+def check_parsed(parsed: ParsedScene, strict: bool = False, use_cache: bool = True) -> list[Diagnostic]:
+    """:func:`check_scene` of a scene already validated (a file's or one given as data): the
+    asset warnings."""
     library = AssetLibrary(warnings=Warnings(strict=strict), use_disk_cache=use_cache)
     if parsed.scene.shots:               # every shot's scene and assets
         from .composition.shots import check_shots
@@ -75,7 +87,7 @@ def check_scene(path: str | Path, strict: bool = False, use_cache: bool = True) 
     rl = compile_scene(parsed, library)
     for key in rl.textures:              # every image, skies and environments too (even when cached)
         library.any_image(key)
-    return parsed, list(library.warnings.items)
+    return list(library.warnings.items)
 
 
 class Renderer:
@@ -159,7 +171,7 @@ class Renderer:
 
 
 def output_metadata(renderer: Renderer, scene_path: Path) -> dict[str, str]:
-    from . import __version__
+    from ._version import __version__
     info = renderer.gpu_info()
     return {"Software": f"ggl {__version__}", "ggl_version": __version__, "renderer": info.renderer,
             "gl_version": info.version, "scene": scene_path.name}

@@ -105,6 +105,10 @@ def main() -> None:
     skip_pydantic_plugins()
     from .common import echo, exit_on_sigterm, quiet_blas
     quiet_blas()
+    if sys.argv[1:] in (["--version"], ["-V"]):      # without typer: what `typer`'s --version prints
+        from .._version import __version__
+        sys.stdout.write(f"ggl {__version__}\n")
+        sys.exit(0)
     opts = parse_fast_render(sys.argv[1:])
     if opts is None:
         from .main import main as full

@@ -18,12 +18,43 @@ import typer
 from ..errors import GglError
 from .common import exit_on_sigterm, fail, print_warnings, quiet_blas, set_debug
 
+
+def _flags_shown_as_flags() -> None:
+    """``--help`` shows a boolean switch (``--stats``) as a flag: typer 0.2x prints ``<bool>``
+    in the type column of every flag, as if it took a value. Its rich help asks each option
+    for that text (``TyperOption.display_type_rich``); a flag answers nothing. A typer without
+    that method is left alone."""
+    from typer import core
+    shown = getattr(core.TyperOption, "display_type_rich", None)
+    if shown is None or getattr(shown, "_ggl_flags", False):
+        return
+
+    def display_type_rich(self, ctx):
+        if getattr(self, "is_flag", False) and getattr(self, "metavar", None) is None:
+            return None
+        return shown(self, ctx)
+    display_type_rich._ggl_flags = True           # type: ignore[attr-defined]
+    core.TyperOption.display_type_rich = display_type_rich   # type: ignore[method-assign]
+
+
+_flags_shown_as_flags()
+
+
+def _version(value: bool) -> None:
+    if value:
+        from .._version import __version__
+        typer.echo(f"ggl {__version__}")
+        raise typer.Exit(0)
+
+
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
                   help="ggl: render declarative YAML scenes on a headless OpenGL core.")
 
 
 @app.callback()
-def _root(debug: bool = typer.Option(False, "--debug", help="show tracebacks for errors")) -> None:
+def _root(debug: bool = typer.Option(False, "--debug", help="show tracebacks for errors"),
+          version: bool = typer.Option(False, "--version", "-V", is_eager=True, callback=_version,
+                                       help="print ggl's version and exit")) -> None:
     set_debug(debug)
 
 

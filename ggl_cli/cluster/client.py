@@ -221,7 +221,7 @@ class Session:
             infos = self.client.run(worker_info, on_error="return")
         except Exception as exc:
             raise RenderFailure(f"--scheduler {self.addr.text}: the workers did not answer ({_reason(exc)})") from None
-        from .. import __version__
+        from .._version import __version__
         for worker, info in sorted(infos.items()):
             if isinstance(info, BaseException):
                 raise OptionError(f"--scheduler {self.addr.text}: worker {worker} cannot run ggl's tasks "

@@ -314,7 +314,7 @@ def worker_info(dask_worker=None) -> dict[str, Any]:
     """This worker's ggl and what it did (``client.run``: checks and tests): hashes written
     into its store, trees built, frames rendered, and how often Dask brought it each file from
     another worker (``fetched``: sha -> transfers, from Dask's recent transfer log)."""
-    from .. import __version__
+    from .._version import __version__
     fetched: Counter = Counter()
     for entry in getattr(dask_worker, "transfer_incoming_log", ()):
         for key in entry.get("keys", ()):

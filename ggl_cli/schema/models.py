@@ -781,5 +781,16 @@ class Scene(Strict):
 
     model_config = ConfigDict(extra="forbid", frozen=True, title="ggl scene")
 
+    def to_yaml(self) -> str:
+        """The scene as a YAML scene file: the keys that were given (defaults left out), so
+        ``Scene.model_validate(yaml.safe_load(scene.to_yaml()))`` equals ``scene``.
+
+        Colours and vectors are written as the lists ggl normalised them to (linear floats)."""
+        import yaml
+        data = self.model_dump(mode="json", exclude_unset=True)
+        dumper = getattr(yaml, "CSafeDumper", yaml.SafeDumper)          # libyaml's when there
+        return yaml.dump(data, Dumper=dumper, sort_keys=False, default_flow_style=None, allow_unicode=True,
+                         width=100)
+
 
 NOT_SUPPORTED_YET: tuple[str, ...] = ()

@@ -226,6 +226,37 @@ def validate_scene(data: Any, marks: Marks, path: Path | str, text: str = "") ->
     return ParsedScene(scene=scene, path=path, marks=marks, text=text)
 
 
+#: The file name of a scene given as data (a mapping with the scene file's keys, or a Scene
+#: built in code): it stands as ``base_dir / DATA_SCENE``, so relative paths resolve against
+#: ``base_dir``. Its diagnostics carry no line; ``ggl_cli.api`` drops this name from them.
+DATA_SCENE = "<scene>"
+
+
+def parse_scene_data(data: Any, base_dir: Path | str) -> ParsedScene:
+    """Validate a scene given as data: a mapping with the keys of a scene file (plain Python
+    values: dicts, lists, strings, numbers, booleans, None) or an already built
+    :class:`~.models.Scene`. The same checks as a file's, with the problems at their paths and
+    no lines; relative paths resolve against ``base_dir``."""
+    path = Path(base_dir) / DATA_SCENE
+    if isinstance(data, m.Scene):
+        marks = Marks()
+        diags = _semantic_diagnostics(data, marks, path)
+        if diags:
+            raise SceneError(diags)
+        return ParsedScene(scene=data, path=path, marks=marks, text=_data_text(data))
+    parsed = validate_scene(data, Marks(), path)
+    return ParsedScene(scene=parsed.scene, path=path, marks=parsed.marks, text=_data_text(parsed.scene))
+
+
+def _data_text(scene: m.Scene) -> str:
+    """The stand-in for a data scene's file text (``ParsedScene.text``: what tells two scenes
+    with shots apart, ``composition/shots.py``); empty for a scene without shots."""
+    if not scene.shots:
+        return ""
+    import json
+    return json.dumps(scene.model_dump(mode="json"), sort_keys=True)
+
+
 def parse_scene_file(path: Path | str, size: tuple[int, int] | None = None, animate: bool = False) -> ParsedScene:
     """Load and validate a scene file; raises :class:`SceneError` listing every problem.
 
