@@ -346,6 +346,14 @@ class Renderer:
                       _meta=output_metadata(core, parsed.path), _aov_ids=dict(out.renderlist.aov_ids),
                       _animated=_clip_frames(parsed) is not None)
 
+    def gl_info(self) -> dict[str, str]:
+        """The OpenGL this renderer draws with (creates the context if it is not there yet):
+        ``renderer`` (e.g. ``llvmpipe (LLVM 19.1.7, 256 bits)``), ``version``, ``vendor``,
+        ``backend``. Goldens recorded on one renderer may differ slightly on another."""
+        with _errors():
+            info = self._core().gpu_info()
+        return {"renderer": info.renderer, "version": info.version, "vendor": info.vendor, "backend": info.backend}
+
     def close(self) -> None:
         """Free the OpenGL context and everything on the GPU. The renderer cannot render after."""
         if self._renderer is not None:

@@ -167,6 +167,8 @@ def test_a_result_is_an_image_in_every_form(api):
     assert np.asarray(res) is res.pixels
     assert (res.width, res.height) == (40, 30)
     assert repr(res).startswith("<ggl.Result 40x30 frame 0")
+    info = api.gl_info()
+    assert info["renderer"] and info["version"] and set(info) == {"renderer", "version", "vendor", "backend"}
 
 
 def test_a_closed_renderer_refuses_to_render():
