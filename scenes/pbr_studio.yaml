@@ -2,7 +2,7 @@
 # shading: pbr in a studio: a gold ball and a rough red plastic one on a brick floor with a
 # normal map, lit by the procedural studio HDR (also the background) and one directional
 # light of intensity pi (a pbr surface under intensity 1 shows 1/pi of a blinn one), tone
-# mapped with Khronos PBR Neutral. The README's example.
+# mapped with Khronos PBR Neutral. The example of docs/pbr.md.
 ggl: 1
 output: {width: 640, height: 400, tone_mapping: pbr_neutral, exposure: 0}
 camera: {position: [0, 1.4, 4.2], target: [0, 0.45, 0], fov: 45}

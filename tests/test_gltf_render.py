@@ -974,7 +974,7 @@ def test_box_vertex_colors_show(draw):
     g = cg.read(path)
     prim = primitive(g, 0)
     pos, col = g.accessor(prim["attributes"]["POSITION"]), g.accessor(prim["attributes"]["COLOR_0"])
-    assert np.allclose(col[:, :3], pos)                     # the README: each vertex's colour is its position
+    assert np.allclose(col[:, :3], pos)                     # docs/model-files.md: each vertex's colour is its position
     assert np.allclose(cg.world_matrices(g)[0], np.eye(4))
     view = View.around(cg.scene_triangles(g))
     pixels = draw(model_scene(path, view, material=None)).astype(np.float64)

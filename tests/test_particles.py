@@ -240,8 +240,8 @@ def test_shape_by_name_takes_its_defaults():
 
 
 def test_readme_lists_the_preset_values():
-    readme = (ROOT / "README.md").read_text(encoding="utf-8")
-    assert preset_table() in readme, "README's particle table is stale: paste presets.preset_table()"
+    readme = (ROOT / "docs" / "particles.md").read_text(encoding="utf-8")
+    assert preset_table() in readme, "docs/particles.md's particle table is stale: paste presets.preset_table()"
 
 
 # -- determinism -------------------------------------------------------------------------------

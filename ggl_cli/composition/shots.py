@@ -1,6 +1,6 @@
 """Shots (CONTRACT.md "Composition"): a scene's ``shots:`` played one after another as one sequence.
 
-Rules (the README's "Shots" section):
+Rules (docs/composition.md, "Shots"):
 
 * fps is the scene's ``animation.fps`` (24 without ``animation``). A shot lasts ``frames``, or
   ``round(duration * fps)`` frames. The clip is the shots' sum, so ``animation.frames`` and

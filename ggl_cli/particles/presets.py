@@ -1,7 +1,7 @@
 """The emitter values: the plain emitter's defaults and the two presets of the thesis.
 
 A system's value for a key is the one its scene entry gives, else its preset's, else
-:data:`DEFAULTS`'s. The README's "Particles" table is checked against these dictionaries
+:data:`DEFAULTS`'s. The "Particles" table of docs/particles.md is checked against these dictionaries
 (tests/test_particles.py), so they are the one place the values live.
 """
 
@@ -76,7 +76,7 @@ PRESETS: dict[str, dict[str, Any]] = {
     },
 }
 
-#: The README's table rows, in this order.
+#: The docs table's rows (docs/particles.md), in this order.
 TABLE_KEYS = ("rate", "lifetime", "speed", "spread", "direction", "gravity", "shape", "swirl", "jitter",
               "jitter_frequency", "size", "size_end", "color", "color_end", "opacity", "fade_in", "fade_out",
               "blend", "texture", "prewarm")
@@ -99,7 +99,7 @@ def _cell(value: Any) -> str:
 
 
 def preset_table() -> str:
-    """The emitter values as the README's markdown table (key, plain emitter, each preset);
+    """The emitter values as the markdown table of docs/particles.md (key, plain emitter, each preset);
     a preset's empty cell is the plain emitter's value."""
     names = tuple(PRESETS)
     lines = ["| key | plain emitter | " + " | ".join(f"`{n}`" for n in names) + " |",

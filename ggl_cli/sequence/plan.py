@@ -5,7 +5,7 @@ Everything here runs before a GL context exists and writes nothing (the writabil
 creates and removes one temp file), so every problem with the options or the output place is
 an :class:`~ggl_cli.errors.OptionError` (exit 2) with nothing half-written.
 
-Rules (the README's "Sequences" section):
+Rules (docs/sequences.md):
 
 * ``-o DIR/`` (a trailing slash, or an existing folder) or a name without a suffix: a folder
   of ``frame_0000.png`` ... (four digits, more when the clip's last frame number needs them;
