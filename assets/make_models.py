@@ -37,8 +37,10 @@ GENERATOR = "ggl assets/make_models.py"
 
 
 def snap(a, scale: float = 1e5) -> np.ndarray:
-    """``a`` rounded to multiples of 1 / scale (float64): the same values from any libm."""
-    return np.round(np.asarray(a, np.float64) * scale) / scale
+    """``a`` rounded to multiples of 1 / scale (float64): the same values from any libm. Zeros
+    are +0.0 (``+ 0.0``): a value that rounds to zero keeps no sign of the last bits that one
+    machine's BLAS or libm gives and another's does not."""
+    return np.round(np.asarray(a, np.float64) * scale) / scale + 0.0
 
 
 def f32(a, scale: float = 1e5) -> np.ndarray:
