@@ -23,6 +23,7 @@ handlers alone; asset warnings are collected on each [`Result`][ggl_cli.Result].
 from __future__ import annotations
 
 import os
+import sys
 import weakref
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
@@ -367,7 +368,11 @@ class Renderer:
     def __exit__(self, *exc: object) -> None:
         self.close()
 
-    def __del__(self) -> None:
+    def __del__(self, _finalizing: Any = sys.is_finalizing) -> None:
+        """A renderer dropped without ``close()`` frees its context when collected, but not
+        while the interpreter shuts down (the process frees everything then)."""
+        if _finalizing():
+            return
         try:
             self.close()
         except Exception:

@@ -298,3 +298,13 @@ def test_every_scene_round_trips_through_to_yaml(path):
     scene = ggl.load(path)
     again = ggl.Scene.model_validate(yaml.safe_load(scene.to_yaml()))
     assert again == scene
+
+
+@gpu
+def test_a_renderer_left_open_or_dropped_ends_quietly():
+    code = ("import gc, ggl_cli as ggl\n"
+            "scene = {'ggl': 1, 'output': {'width': 16, 'height': 16}, 'camera': {'position': [0, 0, 3]}}\n"
+            "r = ggl.Renderer(); r.render(scene); del r; gc.collect()\n"       # collected: closed
+            "kept = ggl.Renderer(); kept.render(scene)\n")                      # open at exit
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert (out.returncode, out.stdout, out.stderr) == (0, "", "")
