@@ -37,6 +37,7 @@ from .errors import Diagnostic, GglError, OptionError
 from .pipeline import PixelSize
 from .schema.models import Scene, Strict
 from .schema.validate import DATA_SCENE, ParsedScene, parse_scene_data, parse_scene_file
+from .writers.aov import AOV_NAMES  # the extra outputs a render can read back (aovs=): ggl render --aov
 
 if TYPE_CHECKING:
     from PIL import Image
@@ -47,8 +48,6 @@ if TYPE_CHECKING:
 #: file's keys, or a [`Scene`][ggl_cli.Scene].
 SceneLike = Union[str, "os.PathLike[str]", Mapping[str, Any], Scene]
 
-#: The extra outputs a render can read back (``aovs=``): see ``ggl render --aov``.
-AOV_NAMES = ("depth", "normal", "id")
 
 # Where a Scene returned by load() came from: id(scene) -> (weak reference, path, marks, text),
 # so that rendering it resolves its paths against its file and points errors at its lines.
@@ -88,7 +87,7 @@ def _source_of(scene: Scene) -> ParsedScene | None:
     return ParsedScene(scene=scene, path=path, marks=marks, text=text)
 
 
-def _plain(value: Any, where: str = "") -> Any:
+def _plain(value: Any) -> Any:
     """A mapping given as a scene, as the plain values a YAML file gives: tuples and numpy
     arrays as lists, numpy scalars as numbers, paths as strings; models (a Camera...) as
     their fields. Anything else is left for the validator to report."""
@@ -115,13 +114,12 @@ def _parse(scene: SceneLike, base_dir: str | os.PathLike[str] | None) -> ParsedS
             raise TypeError("base_dir applies to a scene given as a dict or a Scene; the paths of a scene "
                             "file are relative to its own folder")
         return parse_scene_file(os.fspath(scene))
+    folder = Path.cwd() if base_dir is None else Path(base_dir)
     if isinstance(scene, Scene):
         source = _source_of(scene) if base_dir is None else None
-        if source is not None:
-            return source
-        return parse_scene_data(scene, Path.cwd() if base_dir is None else Path(base_dir))
+        return source if source is not None else parse_scene_data(scene, folder)
     if isinstance(scene, Mapping):
-        return parse_scene_data(_plain(scene), Path.cwd() if base_dir is None else Path(base_dir))
+        return parse_scene_data(_plain(scene), folder)
     raise TypeError(f"a scene is a path, a dict with the scene file's keys or a ggl.Scene, not {type(scene).__name__}")
 
 
@@ -228,11 +226,8 @@ class Result(PixelSize):
         return target
 
     def _encode(self, suffix: str) -> bytes:
-        if self._animated and suffix.lower() == ".png":
-            from .sequence.folder import encode_frame
-            return encode_frame(self.pixels, self._meta, self.frame)
-        from .writers.image import encode_image
-        return encode_image(self.pixels, suffix, self._meta)
+        from .sequence.folder import encode_still
+        return encode_still(self.pixels, self._meta, suffix, self.frame, self._animated)
 
     def _repr_png_(self) -> bytes:
         """Jupyter shows a result as its image."""
@@ -312,7 +307,8 @@ class Renderer:
         names = _check_aovs(aovs)
         with _errors():
             parsed = self._parsed(scene, base_dir)
-            return self._render(parsed, _check_frame(frame, _clip_frames(parsed)), names)
+            total = _clip_frames(parsed)
+            return self._render(parsed, _check_frame(frame, total), names, animated=total is not None)
 
     def frames(self, scene: SceneLike, frames: Iterable[int] | None = None, *,
                base_dir: str | os.PathLike[str] | None = None, aovs: Sequence[str] = ()) -> Iterator[Result]:
@@ -335,17 +331,17 @@ class Renderer:
             todo = range(total or 1) if frames is None else [_check_frame(f, total) for f in frames]
         for f in todo:
             with _errors():
-                result = self._render(parsed, f, names)
+                result = self._render(parsed, f, names, animated=total is not None)
             yield result
 
-    def _render(self, parsed: ParsedScene, frame: int, aovs: tuple[str, ...]) -> Result:
+    def _render(self, parsed: ParsedScene, frame: int, aovs: tuple[str, ...], animated: bool) -> Result:
         core = self._core()
         out = core.render(parsed, frame=frame, aovs=aovs)
         from .pipeline import output_metadata
         return Result(pixels=out.pixels, frame=frame, aovs=dict(out.aovs),
                       warnings=[_warning_text(d) for d in out.warnings], seconds=out.seconds, shot=out.shot,
                       _meta=output_metadata(core, parsed.path), _aov_ids=dict(out.renderlist.aov_ids),
-                      _animated=_clip_frames(parsed) is not None)
+                      _animated=animated)
 
     def gl_info(self) -> dict[str, str]:
         """The OpenGL this renderer draws with (creates the context if it is not there yet):

@@ -66,18 +66,14 @@ def render_to(renderer, scene, target: Path, frame: int = 0, aovs: tuple[str, ..
     (``writers/aov.py``), every file encoded before any is written."""
     from ..pipeline import output_metadata
     from ..writers.aov import check_aov_paths, result_aov_files, write_with_aovs
-    from ..writers.image import check_output_path, encode_image
+    from ..writers.image import check_output_path
     check_aov_paths(target, aovs)
     result = renderer.render(scene, frame=frame, aovs=aovs)
     meta = output_metadata(renderer, result.scene.path)
+    from ..sequence.folder import encode_still
     from ..sequence.plan import clip_of
-    if clip_of(result.scene.scene) is not None and target.suffix.lower() == ".png":
-        from ..sequence.folder import encode_frame
-        check_output_path(target)
-        data = encode_frame(result.pixels, meta, frame)
-    else:
-        check_output_path(target)
-        data = encode_image(result.pixels, target.suffix, meta)
+    check_output_path(target)
+    data = encode_still(result.pixels, meta, target.suffix, frame, clip_of(result.scene.scene) is not None)
     write_with_aovs(target, data, result_aov_files(result))
     return result
 

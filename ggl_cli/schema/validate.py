@@ -9,7 +9,7 @@ and textures on disk, features not supported yet) and raised together as one
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -208,17 +208,22 @@ def _semantic_diagnostics(scene: m.Scene, marks: Marks, path: Path) -> list[Diag
 
 
 def validate_scene(data: Any, marks: Marks, path: Path | str, text: str = "") -> ParsedScene:
+    """Validate ``data`` (the loaded YAML, or a :class:`~.models.Scene` already built: then only
+    the cross-reference checks run) and return the parsed scene."""
     path = Path(path)
     file = str(path)
-    if not isinstance(data, dict):
+    if isinstance(data, m.Scene):
+        scene = data
+    elif not isinstance(data, dict):
         raise SceneError(Diagnostic(file, 1, 1, "", "a scene file must be a YAML mapping with 'ggl' and 'camera' keys"))
-    try:
-        scene = m.Scene.model_validate(data)
-    except ValidationError as exc:
-        from .error_map import pydantic_diagnostics  # only on errors: keeps start-up light
-        diags = pydantic_diagnostics(exc, data, marks, file)
-        diags.sort(key=lambda d: (d.line, d.col))
-        raise SceneError(diags) from None
+    else:
+        try:
+            scene = m.Scene.model_validate(data)
+        except ValidationError as exc:
+            from .error_map import pydantic_diagnostics  # only on errors: keeps start-up light
+            diags = pydantic_diagnostics(exc, data, marks, file)
+            diags.sort(key=lambda d: (d.line, d.col))
+            raise SceneError(diags) from None
     diags = _semantic_diagnostics(scene, marks, path)
     if diags:
         diags.sort(key=lambda d: (d.line, d.col))
@@ -237,15 +242,8 @@ def parse_scene_data(data: Any, base_dir: Path | str) -> ParsedScene:
     values: dicts, lists, strings, numbers, booleans, None) or an already built
     :class:`~.models.Scene`. The same checks as a file's, with the problems at their paths and
     no lines; relative paths resolve against ``base_dir``."""
-    path = Path(base_dir) / DATA_SCENE
-    if isinstance(data, m.Scene):
-        marks = Marks()
-        diags = _semantic_diagnostics(data, marks, path)
-        if diags:
-            raise SceneError(diags)
-        return ParsedScene(scene=data, path=path, marks=marks, text=_data_text(data))
-    parsed = validate_scene(data, Marks(), path)
-    return ParsedScene(scene=parsed.scene, path=path, marks=parsed.marks, text=_data_text(parsed.scene))
+    parsed = validate_scene(data, Marks(), Path(base_dir) / DATA_SCENE)
+    return replace(parsed, text=_data_text(parsed.scene))
 
 
 def _data_text(scene: m.Scene) -> str:

@@ -72,6 +72,18 @@ def encode_frame(pixels: np.ndarray, base_meta: Mapping[str, str], frame: int) -
     return encode_png(pixels, frame_metadata(base_meta, frame), level=FRAME_COMPRESS_LEVEL)
 
 
+def encode_still(pixels: np.ndarray, base_meta: Mapping[str, str], suffix: str, frame: int,
+                 animated: bool) -> bytes:
+    """The bytes of a still written to a file with ``suffix`` (what ``ggl render -o`` writes,
+    and the API's ``Result.save``): a PNG of a frame of an animated scene is encoded as the
+    frames of a sequence are (its frame number recorded, the frames' zlib level), so
+    ``--frame K -o x.png`` has the bytes of the sequence's frame K."""
+    if animated and suffix.lower() == ".png":
+        return encode_frame(pixels, base_meta, frame)
+    from ..writers.image import encode_image
+    return encode_image(pixels, suffix, dict(base_meta))
+
+
 def write_frame(path: Path, pixels: np.ndarray, base_meta: Mapping[str, str], frame: int,
                 aov: tuple | None = None) -> Path:
     """Encode and write one frame atomically (safe to call from several threads); ``aov``: its
